@@ -55,12 +55,27 @@ def test_final_time_is_a_fast_climb(climb):
 @pytest.mark.xfail(
     strict=True,
     reason=(
-        "the issue asks for 80-200 s; on the shipped tables (thrust 107,000 lbf at sea level, "
-        "Mach 0.9, 127 deg: T/W 2.4) the mesh-converged optimum is 59.4 s"
+        "the issue asks for 80-200 s; the paper's airframe (68,000 lbf static at 45,000 lb, T/W "
+        "1.51) climbs in 59.4 s; with the F-15A's 47,600 lbf the same solve gives 89 s "
+        "(test_climb_time_with_f15a_thrust, benchmarks/climb_thrust.py)"
     ),
 )
 def test_final_time_within_the_issue_range(climb):
     assert 80.0 <= climb.final_time_s <= 200.0
+
+
+def test_climb_time_with_f15a_thrust(climb):
+    """Only the static thrust changed, to two F100-PW-100s: the climb lands in 80-200 s.
+
+    Evidence for the cause of the strict xfail above: the range holds at the thrust-to-weight
+    of a real F-15A at this weight (1.06), not at the paper's 1.51.
+    """
+    from benchmarks.climb_thrust import climb_time_at_thrust
+
+    row = climb_time_at_thrust(47_600.0, n_intervals=60)
+    assert row["solver_status"] == "Solve_Succeeded"
+    assert 80.0 <= row["final_time_s"] <= 200.0
+    assert row["final_time_s"] > climb.final_time_s + 20.0
 
 
 def test_boundary_conditions(climb):
