@@ -127,7 +127,7 @@ def model_flight_reference(duration_s: float = 60.0, dt_s: float = 0.01, seed: i
             trim.throttle_deg + 8.0 * np.sin(2 * np.pi * t / 23.0 + p2),
         ]
     )
-    states = simulate(airframe.arrays, x0, u[:-1], dt_s, n_substeps=1)
+    states = simulate(airframe.arrays, x0, u[:-1], dt_s)
     sdot = np.array(
         [state_derivative_nominal(airframe, s, c) for s, c in zip(states, u, strict=True)]
     )

@@ -5,7 +5,7 @@ Why a build step. The optimiser (:mod:`lucontrol_env.trajopt.climb`) works on a 
 of the tables, so its optimal controls, replayed on the run-time (linear-interpolation) model,
 would drift off its states. The paper's claim that a Lu controller tracks the reference exactly
 from zero initial error needs a reference that *is* a trajectory of the run-time model. So the
-stored states are the run-time model integrated (the environments' own RK4, 0.01 s sub-steps)
+stored states are the run-time model integrated (the environments' own RK4 and sub-steps)
 under the stored controls, and the stored controls are the optimal controls plus a small
 time-varying LQR correction that keeps the integration on the optimal path:
 
@@ -40,7 +40,7 @@ from lucontrol_env.airframe import (
     load_airframe,
     read_npz_arrays,
 )
-from lucontrol_env.integrate import advance
+from lucontrol_env.integrate import advance, substeps_for
 from lucontrol_env.references import Reference
 from lucontrol_env.state import IALPHA, ID, IH, IQ, ITHETA, IV, N_STATE
 
@@ -117,7 +117,7 @@ def build_climb_reference(
     """
     airframe = airframe or load_airframe()
     m = airframe.arrays
-    n_sub = int(np.ceil(dt_s / 0.01 - 1e-9))
+    n_sub = substeps_for(dt_s)
     t_opt = np.asarray(time_s, dtype=float)
     xs, us = np.asarray(states, dtype=float), np.asarray(controls, dtype=float)
     n_steps = int(np.floor(t_opt[-1] / dt_s + 1e-9))

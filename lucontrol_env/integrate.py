@@ -8,6 +8,13 @@ hold). Optional actuator models, both off by default as in the paper, act on eac
 * first-order engine lag ``tau`` (s): ``delta_T <- delta_T + (delta_T,cmd - delta_T)(1 - exp(-h/tau))``.
 
 The wind ``W_x(h)`` and its gradient are evaluated at every Runge-Kutta stage.
+
+The environments use sub-steps of at most :data:`MAX_SUBSTEP_S` = 0.02 s (:func:`substeps_for`),
+one per step at their default 0.02 s control interval. At that step the largest eigenvalue
+modulus of the model's Jacobian over the envelope (sea level to 50,000 ft, 300-2,300 ft/s, alpha
+-5..20 deg) is 15.5 1/s, so ``h |lambda|`` <= 0.31 against RK4's stability bound of about 2.8, and
+over the whole minimum-time climb under its stored controls the altitude differs from a DOP853
+solution (rtol 1e-10) by 0.006 ft (0.0004 ft at 0.01 s); ``tests/test_dynamics.py`` checks both.
 """
 
 from __future__ import annotations
@@ -18,6 +25,14 @@ from numba import njit
 from lucontrol_env.airframe import ModelArrays
 from lucontrol_env.dynamics import state_derivative_into
 from lucontrol_env.wind import wind_at
+
+#: Longest Runge-Kutta sub-step of the environments and of the stored climb reference, s.
+MAX_SUBSTEP_S = 0.02
+
+
+def substeps_for(dt_control_s: float) -> int:
+    """Number of RK4 sub-steps of a control interval: ``ceil(dt / MAX_SUBSTEP_S)``, at least 1."""
+    return max(1, int(np.ceil(dt_control_s / MAX_SUBSTEP_S - 1e-9)))
 
 
 @njit(cache=True)
@@ -109,7 +124,7 @@ def simulate(
     x0: np.ndarray,
     controls: np.ndarray,
     dt_control_s: float,
-    n_substeps: int = 2,
+    n_substeps: int | None = None,
     aero_scale: np.ndarray | None = None,
 ) -> np.ndarray:
     """Open-loop simulation of the nominal model (no wind) under a control sequence.
@@ -119,12 +134,14 @@ def simulate(
         x0: Initial state (6,).
         controls: Commands per control interval, shape (N, 2).
         dt_control_s: Control interval.
-        n_substeps: RK4 steps per interval.
+        n_substeps: RK4 steps per interval; the environments' :func:`substeps_for` when ``None``.
         aero_scale: ``(k_L, k_D, k_m)``; default nominal.
 
     Returns:
         States at the interval boundaries, shape (N + 1, 6).
     """
+    if n_substeps is None:
+        n_substeps = substeps_for(dt_control_s)
     x = np.array(x0, dtype=np.float64)
     act = np.array(controls[0], dtype=np.float64)
     k = np.ones(3) if aero_scale is None else np.asarray(aero_scale, dtype=np.float64)

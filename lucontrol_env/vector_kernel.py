@@ -65,8 +65,12 @@ def _batch_range(
     rate, lag, ref_dt = params[PARAM_RATE], params[PARAM_LAG], params[PARAM_REF_DT]
     duration, max_steps = params[PARAM_DURATION], int(params[PARAM_MAX_STEPS])
     r, o, wa, wf = borrow(rows), borrow(obs), borrow(wind_alt), borrow(wind_fps)
-    work = np.empty((5, 6))
-    a = np.empty(2)
+    # The scratch is reached through reference-count-free views; ``scratch`` owns it and is read
+    # after the loop, so it outlives them.
+    scratch = np.zeros(32)
+    s = borrow(scratch)
+    work = s[:30].reshape((5, 6))
+    a = s[30:32]
     n_done = 0
     for i in range(lo, hi):
         if autoreset[i]:  # reset before this call (next-step autoreset): the action is ignored
@@ -98,7 +102,7 @@ def _batch_range(
         autoreset[i] = term or trunc
         if term or trunc:
             n_done += 1
-    return n_done
+    return n_done + 0 * scratch.size  # keeps ``scratch`` alive to here
 
 
 @njit(cache=True)

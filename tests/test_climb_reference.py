@@ -47,7 +47,7 @@ def test_states_are_the_run_time_model_under_the_stored_controls(reference):
     control interval reproduces the stored states."""
     af = load_airframe()
     dt = reference.dt_s
-    replay = simulate(af.arrays, reference.state[0], reference.control[:-1], dt, n_substeps=2)
+    replay = simulate(af.arrays, reference.state[0], reference.control[:-1], dt)
     assert np.max(np.abs(replay[:, IH] - reference.state[:, IH])) < 1e-6
 
 

@@ -8,7 +8,7 @@ import pytest
 from lucontrol_env.airframe import G_FPS2, aero_coefficients, thrust_lbf
 from lucontrol_env.atmosphere import density_slug_ft3, speed_of_sound_fps
 from lucontrol_env.dynamics import state_derivative, state_derivative_nominal
-from lucontrol_env.integrate import simulate
+from lucontrol_env.integrate import MAX_SUBSTEP_S, simulate
 from lucontrol_env.wind import WIND_PAPER, make_wind, wind_at
 
 DEG = np.pi / 180
@@ -100,7 +100,7 @@ def test_aero_scale_scales_forces_and_moment(airframe, rng):
 
 
 def test_rk4_converges_and_matches_an_adaptive_solver(airframe):
-    """At the production step (0.01 s) RK4 agrees with a tight adaptive solver; halving the step
+    """At the production step (0.02 s) RK4 agrees with a tight adaptive solver; halving the step
     cuts the error at least threefold (second order at table kinks, 16 for smooth data)."""
     from scipy.integrate import solve_ivp
 
@@ -120,7 +120,8 @@ def test_rk4_converges_and_matches_an_adaptive_solver(airframe):
         atol=1e-11,
         method="DOP853",
     ).y[:, -1]
-    err = np.abs(end_state(0.01) - exact)
+    assert MAX_SUBSTEP_S == 0.02
+    err = np.abs(end_state(MAX_SUBSTEP_S) - exact)
     assert err[0] < 1e-3 and err[4] < 1e-2 and err[1] < 1e-5, err
     e1 = np.abs(end_state(0.04) - exact)[[0, 1, 3, 4]]
     e2 = np.abs(end_state(0.02) - exact)[[0, 1, 3, 4]]
@@ -133,3 +134,48 @@ def test_idle_level_flight_decelerates(airframe):
         x = np.array([v, 2 * DEG, 2 * DEG, 0.0, h, 0.0])
         xd = state_derivative_nominal(airframe, x, np.array([0.0, airframe.throttle_min_deg]))
         assert xd[0] < 0.0
+
+
+def test_production_step_over_the_whole_climb(airframe):
+    """The stored climb controls, integrated at the production step and by DOP853 (zero-order
+    hold, rtol 1e-10), give altitudes within 0.05 ft of each other over all 59 s."""
+    from scipy.integrate import solve_ivp
+
+    from lucontrol_env.climb_data import load_climb_reference
+
+    ref = load_climb_reference()
+    u = ref.control[:-1]
+    rk4 = simulate(airframe.arrays, ref.state[0], u, ref.dt_s)
+    x = ref.state[0].copy()
+    worst = 0.0
+    for k in range(0, len(u)):
+        x = solve_ivp(
+            lambda t, y, c=u[k]: state_derivative_nominal(airframe, y, c),
+            (0.0, ref.dt_s),
+            x,
+            rtol=1e-10,
+            atol=1e-10,
+            method="DOP853",
+        ).y[:, -1]
+        worst = max(worst, abs(x[4] - rk4[k + 1, 4]))
+    assert worst < 0.05, worst
+
+
+def test_production_step_is_far_inside_rk4_stability(airframe):
+    """|lambda| h of the model's Jacobian stays below 0.5 (RK4's bound is about 2.8) over the
+    envelope and beyond it (sea level to 50,000 ft, 300-2,300 ft/s, alpha -5..20 deg)."""
+    worst = 0.0
+    for h in (0.0, 10_000.0, 30_000.0, 50_000.0):
+        for v in (300.0, 900.0, 1500.0, 2300.0):
+            for a in (-5.0, 5.0, 20.0):
+                x = np.array([v, a * DEG, a * DEG, 0.0, h, 0.0])
+                u = np.array([-3 * DEG, 100.0])
+                jac = np.zeros((6, 6))
+                for i in range(6):
+                    dx = np.zeros(6)
+                    dx[i] = 1e-6 * max(1.0, abs(x[i]))
+                    up = state_derivative_nominal(airframe, x + dx, u)
+                    down = state_derivative_nominal(airframe, x - dx, u)
+                    jac[:, i] = (up - down) / (2 * dx[i])
+                worst = max(worst, float(np.abs(np.linalg.eigvals(jac)).max()))
+    assert worst * MAX_SUBSTEP_S < 0.5, worst

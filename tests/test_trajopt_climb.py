@@ -135,10 +135,10 @@ def test_run_time_model_follows_the_optimal_controls(climb, airframe):
     states, controls = climb.sample(t)
     window = 100  # 2 s
     for k in range(0, t.size - window, 5 * window):
-        flown = simulate(airframe.arrays, states[k], controls[k : k + window], dt, n_substeps=2)
+        flown = simulate(airframe.arrays, states[k], controls[k : k + window], dt)
         assert abs(flown[-1, 4] - states[k + window, 4]) < 10.0
         assert abs(flown[-1, 0] - states[k + window, 0]) < 2.0
-    whole = simulate(airframe.arrays, states[0], controls[:-1], dt, n_substeps=2)
+    whole = simulate(airframe.arrays, states[0], controls[:-1], dt)
     assert np.max(np.abs(whole[:, 4] - states[:, 4])) < 200.0
 
 

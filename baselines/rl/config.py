@@ -19,7 +19,7 @@ ALGOS: tuple[str, ...] = ("ppo", "sac", "td3")
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
 #: Control interval used for learning (s). At 0.1 s an episode of the minimum-time climb is a few
 #: thousand decisions instead of ten thousand at the env default of 0.02 s, which shortens the
-#: credit-assignment horizon fivefold and makes every environment step (ten 0.01 s RK4 sub-steps)
+#: credit-assignment horizon fivefold and makes every environment step (five 0.02 s RK4 sub-steps)
 #: do more simulated flight per network evaluation. The aircraft's short-period mode (~1 s) is
 #: still resolved. The leaderboard flies each agent at the interval it was trained at.
 LEARNING_CONTROL_DT_S = 0.1

@@ -43,13 +43,17 @@ def climb_summary(reference: Any, airframe: Any, throttle_bound_deg: float) -> d
     key = {}
     for frac in (0.0, 0.25, 0.5, 0.75, 1.0):
         k = int(round(frac * (len(t) - 1)))
-        key[f"{int(frac * 100)}%"] = {"time_s": t[k], "altitude_ft": x[k, IH], "mach": mach[k]}
+        key[f"{int(frac * 100)}%"] = {
+            "time_s": round(float(t[k]), 3),
+            "altitude_ft": round(float(x[k, IH]), 1),
+            "mach": round(float(mach[k]), 3),
+        }
     supersonic = np.nonzero(mach >= 1.0)[0]
     tol_deg = 0.05
     return {
         "final_time_s": reference.duration_s,
-        "final_altitude_ft": x[-1, IH],
-        "final_mach": mach[-1],
+        "final_altitude_ft": float(x[-1, IH]),
+        "final_mach": float(mach[-1]),
         "max_mach": float(mach.max()),
         "altitude_at_mach_1_ft": float(x[supersonic[0], IH]) if supersonic.size else None,
         "key_points": key,

@@ -10,6 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from lucontrol_env.airframe import Airframe, load_airframe
+from lucontrol_env.integrate import substeps_for
 from lucontrol_env.kernel import (
     METRIC_CLIPPED,
     METRIC_EINT,
@@ -58,7 +59,6 @@ from lucontrol_env.wind import make_wind
 
 CHALLENGE_ALTITUDE_LIMIT_FT = 50.0
 CHALLENGE_MACH_LIMIT = 0.01
-MAX_SUBSTEP_S = 0.01
 _DEG = np.pi / 180.0
 #: Attributes bound to this env's memory (rebuilt on unpickling, never pickled).
 _BOUND_KEYS = ("_table", "_x", "_actuator", "_prev_action", "_metrics", "_terms", "_work")
@@ -103,7 +103,8 @@ class LuFlightEnv(gym.Env):
         wind: ``None``, ``"paper"`` (Eq. 32) or a profile (see :func:`lucontrol_env.wind.make_wind`).
             With wind the initial airspeed is the nominal (inertial) speed minus the wind.
         aero_scale: Truth-model factor(s) on CL, CD, Cm (``1.3`` or ``0.7`` for the paper's +-30 %).
-        control_dt_s: Control interval (s), in (0, 1]; integration sub-steps are at most 0.01 s.
+        control_dt_s: Control interval (s), in (0, 1]; integration sub-steps are at most 0.02 s
+            (:data:`lucontrol_env.integrate.MAX_SUBSTEP_S`).
         randomisation: ``None``, ``"paper"``, or a :class:`RandomisationSpec` drawn at every reset
             (an explicit ``reset(options=...)`` overrides it for that episode).
         render_mode: ``None`` or ``"rgb_array"``.
@@ -143,7 +144,7 @@ class LuFlightEnv(gym.Env):
         self.reference = reference
         self.airframe = airframe or load_airframe()
         self.control_dt_s = dt
-        self.n_substeps = int(np.ceil(dt / MAX_SUBSTEP_S - 1e-9))
+        self.n_substeps = substeps_for(dt)
         self.perturbation = parse_perturbation(perturbation)
         self.wind = make_wind(wind)
         self.aero_scale = parse_aero_scale(aero_scale)
