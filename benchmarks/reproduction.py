@@ -198,11 +198,13 @@ def run_job(job: Job) -> dict[str, Any]:
     return out
 
 
-def build_jobs(quick: bool, climb_ok: bool) -> list[Job]:
-    """Every flight of the reproduction (``quick``: a small subset for smoke runs)."""
+def build_jobs(quick: bool, climb_ok: bool, control_dt_s: float = CONTROL_DT_S) -> list[Job]:
+    """Every flight of the reproduction (``quick``: a small subset for smoke runs), at the control
+    interval ``control_dt_s`` and again at half of it."""
     jobs: list[Job] = []
 
     def add(section: str, case: Case, policies, **kw: Any) -> None:
+        kw.setdefault("control_dt_s", control_dt_s)
         for p in policies:
             keep = (section, case.name) in FIGURE_CASES
             jobs.append(Job(section, case, p, keep_record=keep, **kw))
@@ -242,7 +244,8 @@ def build_jobs(quick: bool, climb_ok: bool) -> list[Job]:
         for c in SUITES["challenge"]:
             for weights in SENSITIVITY_WEIGHTS:
                 full = {"h": 1.0, "V": 1.0, "theta": 1.0, **weights}
-                jobs.append(Job("sensitivity", c, "lu3", policy_kwargs=(("weights", full),)))
+                jobs.append(Job("sensitivity", c, "lu3", policy_kwargs=(("weights", full),),
+                                control_dt_s=control_dt_s))  # fmt: skip
     return jobs
 
 
@@ -317,19 +320,30 @@ class Reproduction:
 
 
 def run_reproduction(
-    out_dir: str | Path, quick: bool = False, workers: int | None = None, progress: bool = True
+    out_dir: str | Path,
+    quick: bool = False,
+    workers: int | None = None,
+    progress: bool = True,
+    control_dt_s: float = CONTROL_DT_S,
 ) -> dict[str, Any]:
     """Fly everything, write ``REPRODUCTION.md``, ``reproduction.json`` and the figures into
-    ``out_dir`` (atomically) and return the JSON summary."""
+    ``out_dir`` (atomically) and return the JSON summary.
+
+    Raises:
+        ValueError: if ``control_dt_s`` is not in [0.002, 0.1] s.
+    """
     from benchmarks.reproduction_report import write_report
 
+    dt = float(control_dt_s)
+    if not 0.002 <= dt <= 0.1:
+        raise ValueError(f"control_dt_s must be in [0.002, 0.1] s; got {control_dt_s!r}")
     start = time.perf_counter()
     climb_ok, climb_error = climb_available()
-    jobs = build_jobs(quick, climb_ok)
+    jobs = build_jobs(quick, climb_ok, dt)
     n_workers = workers or min(2, os.cpu_count() or 1)
     results = run_jobs(jobs, n_workers, progress)
     repro = Reproduction(
-        results, climb_ok, climb_error, quick, time.perf_counter() - start, n_workers
+        results, climb_ok, climb_error, quick, time.perf_counter() - start, n_workers, dt
     )
     return write_report(repro, Path(out_dir))
 

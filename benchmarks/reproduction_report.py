@@ -59,6 +59,19 @@ def _ebar(r: dict | None) -> float:
     return r["metrics"]["E_bar_ft"]
 
 
+#: Below this E_max (ft) a flight counts as tracking from (near) zero error in the halving table.
+NEAR_ZERO_FT = 10.0
+
+
+def _halving_kind(policy: str, e0: float, e1: float) -> str:
+    """Why a flight's E_max may move with the control interval (a label for the report)."""
+    if max(e0, e1) <= NEAR_ZERO_FT:
+        return "near-zero error"
+    if policy == "lu2":
+        return "II re-optimises Delta"
+    return ""
+
+
 def halving_check(results: list[dict]) -> dict[str, Any]:
     """Relative change of E_max when the control interval is halved, per flight."""
     base = {}
@@ -80,6 +93,7 @@ def halving_check(results: list[dict]) -> dict[str, Any]:
             "section": r.get("of"), "case": j.case.name, "policy": j.policy,
             "E_max_ft": e0, "E_max_half_dt_ft": e1, "relative_change": rel,
             "within": bool(rel <= HALVING_TOLERANCE or abs(e1 - e0) <= HALVING_ABS_FT),
+            "kind": _halving_kind(j.policy, e0, e1),
         })  # fmt: skip
     worst = max(rows, key=lambda x: x["relative_change"] if not x["within"] else -1.0, default=None)
     return {

@@ -48,6 +48,22 @@ def test_reproduce_quick(tmp_path: Path) -> None:
     assert any(f.endswith(".png") for f in full["figures"])
 
 
+@pytest.mark.parametrize("value", ["0", "-0.02", "0.5", "nan"])
+def test_reproduce_rejects_a_bad_control_interval(tmp_path: Path, value: str) -> None:
+    p = _run("reproduce", "--quick", "--out", str(tmp_path), f"--control-dt-s={value}")
+    assert p.returncode == 2
+    assert "control_dt_s must be in [0.002, 0.1] s" in p.stderr
+    assert not any(tmp_path.iterdir())
+
+
+def test_reproduce_quick_at_100_hz(tmp_path: Path) -> None:
+    p = _run("reproduce", "--quick", "--out", str(tmp_path), "--json", "--control-dt-s", "0.01")
+    assert p.returncode == 0, p.stderr
+    full = json.loads((tmp_path / "reproduction.json").read_text())
+    assert full["control_dt_s"] == 0.01
+    assert {f["control_dt_s"] for f in full["flights"]} == {0.01, 0.005}
+
+
 def test_suites() -> None:
     assert len(suite("table1")) == 9 and len(suite("table2")) == 8
     assert [c.aero_scale for c in SUITES["robustness"]] == [1.0, 1.3, 0.7]

@@ -12,7 +12,11 @@ def _reproduce(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise ValueError("--workers must be at least 1")
     data = run_reproduction(
-        args.out, quick=args.quick, workers=args.workers, progress=not args.json
+        args.out,
+        quick=args.quick,
+        workers=args.workers,
+        progress=not args.json,
+        control_dt_s=args.control_dt_s,
     )
     if args.json:
         print_json({k: v for k, v in data.items() if k not in ("flights", "paper")})
@@ -33,5 +37,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--quick", action="store_true", help="a small subset (smoke run)")
     p.add_argument("--workers", type=int, default=None, help="processes (default: up to 2 cores)")
+    p.add_argument(
+        "--control-dt-s",
+        type=float,
+        default=0.02,
+        help="control interval of the main runs, s, in [0.002, 0.1] (default 0.02, the envs' "
+        "and the climb reference's); every flight is repeated at half of it",
+    )
     p.add_argument("--json", action="store_true", help="print the JSON summary (no progress bar)")
     p.set_defaults(func=_reproduce)
