@@ -6,8 +6,8 @@ so the numbers are the same. Per-environment arrays have a leading axis of N: ro
 :mod:`lucontrol_env.kernel`), obs (N, ``OBS_DIM``) float32, steps (N,) int64, wind_index (N,)
 int32, actions (N, 2), rewards (N,), terminated / truncated / autoreset (N,) bool, status (N,) int8.
 Wind profiles are padded rows: kind (P,), altitude and wind (P, L), length (P,). Shared arrays
-(tables, reference, limits) come through an :class:`~lucontrol_env.kernel.ArrayTable` and
-per-environment arrays are used without reference counts (:func:`~lucontrol_env.kernel.borrow`),
+(tables, reference, limits) come through an :class:`~lucontrol_env.array_table.ArrayTable` and
+per-environment arrays are used without reference counts (:func:`~lucontrol_env.array_table.borrow`),
 so threads never contend for a count.
 """
 
