@@ -315,7 +315,22 @@ def extended_benchmarks(seconds: float = 2.0, quick: bool = False) -> dict[str, 
         "batched": batched,
         "ppo": ppo_benchmark(env_id, total_steps=1024 if quick else 4096),
         "control": control_benchmark(batched, min(seconds, 1.0), (1, sizes[-1])),
+        "monte_carlo": monte_carlo_benchmark(env_id, 256 if quick else MONTE_CARLO_FLIGHTS),
     }
+
+
+#: Flights of the benchmark's Monte-Carlo study.
+MONTE_CARLO_FLIGHTS = 10_000
+
+
+def monte_carlo_benchmark(env_id: str, n: int) -> dict[str, Any]:
+    """Wall time of ``n`` randomised Lu III flights, batched (:mod:`benchmarks.monte_carlo`)."""
+    try:
+        from benchmarks.monte_carlo import batched_monte_carlo
+
+        return batched_monte_carlo(n, "lu3", 0, env_id)
+    except ImportError as exc:
+        return {"skipped": f"the Lu controllers are not available ({exc})"}
 
 
 def machine_info() -> dict[str, Any]:

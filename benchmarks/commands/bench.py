@@ -102,6 +102,18 @@ def format_report(result: dict[str, Any]) -> str:
                     f"   env {_fmt(r['env_aircraft_steps_per_s']):>12}"
                     f"   ratio {_fmt(r['ratio_to_env_step'], 2)}"
                 )
+    mc = result.get("monte_carlo")
+    if mc:
+        lines.append("")
+        if "skipped" in mc:
+            lines.append(f"Monte-Carlo: skipped ({mc['skipped']})")
+        else:
+            lines.append(
+                f"Monte-Carlo ({mc['env_id']}, {mc['policy']} batched, paper randomisation): "
+                f"{mc['n_flights']:,} flights in {mc['wall_time_s']:.1f} s "
+                f"({mc['aircraft_steps_per_s']:,.0f} aircraft-steps/s with the controller); "
+                f"E_bar mean {mc['E_bar_mean_ft']:,.0f} ft, {100 * mc['failure_rate']:.1f} % failed"
+            )
     return "\n".join(lines)
 
 

@@ -1,0 +1,120 @@
+"""A batched Monte-Carlo robustness study: N climbs of one controller in one vector env.
+
+All N aircraft fly at once in :class:`~lucontrol_env.vector.LuVectorEnv`, each from its own random
+start drawn by the env's domain randomisation over the paper's ranges
+(:data:`lucontrol_env.scenarios.PAPER_RANDOMISATION`: V +-80 ft/s, alpha and theta +-5 deg,
+q +-8 deg/s, h 0..1000 ft, the paper's wind with probability 1/2, aero scale 0.7-1.3), and the
+controller computes all N controls in one ``predict`` call per step. Each aircraft's first episode
+is kept (an aircraft that ends early is autoreset and flies on uncounted, so every step still
+moves all N)::
+
+    python -m benchmarks.monte_carlo [--n 10000] [--policy lu3] [--seed 0] [--json]
+
+Reported: wall time, flights and aircraft-steps per second, the E_bar distribution (mean, 95th
+percentile, worst over finished flights) and the failure rate (crash or envelope departure).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from typing import Any
+
+import numpy as np
+
+#: Batched policies this study accepts (their ``predict`` takes an (N, 40) observation batch).
+POLICIES = ("lu1", "lu2", "lu3", "lu3-qp")
+
+
+def batched_monte_carlo(
+    n: int = 10_000,
+    policy: str = "lu3",
+    seed: int = 0,
+    env_id: str = "LuClimb-v0",
+    progress: bool = False,
+) -> dict[str, Any]:
+    """Fly ``n`` randomised flights of ``policy`` at once; statistics of their first episodes.
+
+    Raises:
+        ValueError: if ``n`` is not a positive integer or ``policy`` is not a Lu controller.
+    """
+    from baselines.lu import make_controller
+    from lucontrol_env.vector import make_vector_env
+
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise ValueError(f"n must be a positive integer; got {n!r}")
+    if policy not in POLICIES:
+        raise ValueError(f"policy must be one of {', '.join(POLICIES)}; got {policy!r}")
+    venv = make_vector_env(int(n), env_id=env_id, randomisation="paper")
+    controller = make_controller(policy, env_id, venv.template)
+    obs, _ = venv.reset(seed=seed)
+    n_steps = int(venv.template.max_episode_steps)
+    e_bar = np.full(n, np.nan)
+    e_max = np.full(n, np.nan)
+    failed = np.zeros(n, dtype=bool)
+    ended = np.zeros(n, dtype=bool)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n, desc=f"monte carlo {policy}", unit="flight")
+    start = time.perf_counter()
+    steps = 0
+    while not ended.all():
+        actions, _ = controller.predict(obs, deterministic=True)
+        obs, _, terminated, truncated, _ = venv.step(actions)
+        steps += 1
+        new = (terminated | truncated) & ~ended
+        for i in np.flatnonzero(new):
+            summary = venv.episode_summaries[int(i)]
+            e_bar[i], e_max[i] = summary["E_bar_ft"], summary["E_max_ft"]
+            failed[i] = bool(summary["crashed"] or summary["departed"])
+        ended |= new
+        if bar is not None:
+            bar.update(int(new.sum()))
+        if steps > n_steps + 1:
+            raise RuntimeError(f"{int((~ended).sum())} flights did not end in {n_steps} steps")
+    wall_s = time.perf_counter() - start
+    if bar is not None:
+        bar.close()
+    ok = ~failed
+    return {
+        "policy": policy,
+        "env_id": env_id,
+        "n_flights": int(n),
+        "seed": int(seed),
+        "steps": steps,
+        "wall_time_s": wall_s,
+        "flights_per_s": n / wall_s,
+        "aircraft_steps_per_s": n * steps / wall_s,
+        "E_bar_mean_ft": float(np.mean(e_bar[ok])) if ok.any() else None,
+        "E_bar_p95_ft": float(np.percentile(e_bar[ok], 95)) if ok.any() else None,
+        "E_bar_worst_ft": float(np.max(e_bar[ok])) if ok.any() else None,
+        "E_max_worst_ft": float(np.max(e_max[ok])) if ok.any() else None,
+        "failure_rate": float(failed.mean()),
+    }
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Command line: prints a summary line (or JSON)."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=10_000, help="flights (default 10,000)")
+    parser.add_argument("--policy", default="lu3", choices=POLICIES)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    args = parser.parse_args(argv)
+    out = batched_monte_carlo(args.n, args.policy, args.seed, progress=not args.json)
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return
+    print(
+        f"{out['n_flights']:,} {out['policy']} climbs in {out['wall_time_s']:.1f} s "
+        f"({out['aircraft_steps_per_s']:,.0f} aircraft-steps/s, env and controller): E_bar mean "
+        f"{out['E_bar_mean_ft']:.0f} ft, 95th percentile {out['E_bar_p95_ft']:.0f} ft, worst "
+        f"{out['E_bar_worst_ft']:.0f} ft; {100 * out['failure_rate']:.1f} % crashed or departed"
+    )
+
+
+if __name__ == "__main__":
+    main()

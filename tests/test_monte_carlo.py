@@ -1,0 +1,47 @@
+"""The batched Monte-Carlo study (benchmarks/monte_carlo.py): the same numbers every run and for
+any thread count, a clear error on bad input."""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import pytest
+
+from benchmarks.monte_carlo import batched_monte_carlo
+
+
+def test_same_seed_same_statistics_and_any_thread_count() -> None:
+    a = batched_monte_carlo(24, "lu3", seed=5)
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        b = batched_monte_carlo(24, "lu3", seed=5)
+    finally:
+        numba.set_num_threads(before)
+    keys = ("E_bar_mean_ft", "E_bar_p95_ft", "E_bar_worst_ft", "E_max_worst_ft", "failure_rate")
+    assert {k: a[k] for k in keys} == {k: b[k] for k in keys}
+    assert a["n_flights"] == 24 and 0.0 <= a["failure_rate"] <= 1.0
+    assert math.isfinite(a["E_bar_mean_ft"]) and a["E_bar_mean_ft"] > 0.0
+    assert a["steps"] == 2969  # every flight ends once, at the reference's last sample (59.38 s)
+
+
+def test_other_seed_other_flights() -> None:
+    assert (
+        batched_monte_carlo(8, seed=1)["E_bar_mean_ft"]
+        != batched_monte_carlo(8, seed=2)["E_bar_mean_ft"]
+    )
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"n": 0}, "n must be a positive integer"),
+        ({"n": 2.5}, "n must be a positive integer"),
+        ({"n": True}, "n must be a positive integer"),
+        ({"n": 4, "policy": "ppo"}, "policy must be one of lu1, lu2, lu3, lu3-qp"),
+    ],
+)
+def test_bad_input_is_a_clear_error(kwargs: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        batched_monte_carlo(**kwargs)
