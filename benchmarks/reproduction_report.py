@@ -232,6 +232,7 @@ def _claims(repro, idx: dict, halving: dict) -> list[dict[str, Any]]:
         "claim": "halving the control interval changes no E_max by more than 2 %",
         "paper": "(our check of the numerics, not a claim of the paper)",
         "ours": f"{halving['n_within']} of {halving['n_flights']} flights within 2 % (or 1 ft)"
+        + _outside_by_kind(halving["rows"])
         + ("" if halving["all_within"] or not halving["worst"] else
            f"; worst: {halving['worst']['section']} {halving['worst']['case']} {halving['worst']['policy']} "
            f"{halving['worst']['E_max_ft']:.4g} -> {halving['worst']['E_max_half_dt_ft']:.4g} ft "
@@ -240,6 +241,15 @@ def _claims(repro, idx: dict, halving: dict) -> list[dict[str, Any]]:
         "criterion": "|dE_max| <= 2 % of E_max or <= 1 ft",
     })  # fmt: skip
     return claims
+
+
+def _outside_by_kind(rows: list[dict]) -> str:
+    """``" (outside: 5 near-zero error, 7 II re-optimises Delta, 7 other)"`` for the claim row."""
+    outside = [r["kind"] or "other" for r in rows if not r["within"]]
+    if not outside:
+        return ""
+    kinds = sorted(set(outside), key=lambda k: (k == "other", k))
+    return " (outside: " + ", ".join(f"{outside.count(k)} {k}" for k in kinds) + ")"
 
 
 def _qp_summary(results: list[dict]) -> dict[str, Any]:
