@@ -8,6 +8,7 @@ controller computes all N controls in one ``predict`` call per step. Each aircra
 is kept (an aircraft that ends early is autoreset and flies on uncounted, so every step still
 moves all N)::
 
+    lucontrol montecarlo [--n 10000] [--policy lu3] [--seed 0] [--out DIR] [--json]
     python -m benchmarks.monte_carlo [--n 10000] [--policy lu3] [--seed 0] [--json]
 
 Reported: wall time, flights and aircraft-steps per second, the E_bar distribution (mean, 95th
@@ -33,8 +34,12 @@ def batched_monte_carlo(
     seed: int = 0,
     env_id: str = "LuClimb-v0",
     progress: bool = False,
+    per_flight: bool = False,
 ) -> dict[str, Any]:
     """Fly ``n`` randomised flights of ``policy`` at once; statistics of their first episodes.
+
+    With ``per_flight`` the result also holds ``flights``: each flight's E_bar and E_max (ft) and
+    whether it failed, in environment order.
 
     Raises:
         ValueError: if ``n`` is not a positive integer or ``policy`` is not a Lu controller.
@@ -79,7 +84,7 @@ def batched_monte_carlo(
     if bar is not None:
         bar.close()
     ok = ~failed
-    return {
+    out: dict[str, Any] = {
         "policy": policy,
         "env_id": env_id,
         "n_flights": int(n),
@@ -94,6 +99,51 @@ def batched_monte_carlo(
         "E_max_worst_ft": float(np.max(e_max[ok])) if ok.any() else None,
         "failure_rate": float(failed.mean()),
     }
+    if per_flight:
+        out["flights"] = {
+            "E_bar_ft": e_bar.tolist(),
+            "E_max_ft": e_max.tolist(),
+            "failed": failed.tolist(),
+        }
+    return out
+
+
+def plot_monte_carlo(result: dict[str, Any], path: str) -> None:
+    """Histogram of the finished flights' E_bar (log bins), failures counted in the title.
+
+    Needs ``result`` from :func:`batched_monte_carlo` with ``per_flight=True``; written atomically.
+    """
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from lucontrol_env.commands._common import atomic_write_bytes
+
+    f = result["flights"]
+    e_bar = np.asarray(f["E_bar_ft"], dtype=float)[~np.asarray(f["failed"], dtype=bool)]
+    fig, ax = plt.subplots(figsize=(7, 4))
+    if e_bar.size:
+        lo, hi = max(e_bar.min(), 1e-3), max(e_bar.max(), 1e-2)
+        ax.hist(e_bar, bins=np.geomspace(lo, hi * 1.001, 40), color="tab:blue")
+        ax.set_xscale("log")
+        for q, style in ((50, "--"), (95, ":")):
+            v = np.percentile(e_bar, q)
+            ax.axvline(v, color="k", ls=style, lw=1, label=f"{q}th percentile {v:,.0f} ft")
+        ax.legend()
+    ax.set_xlabel("E_bar, ft (finished flights)")
+    ax.set_ylabel("flights")
+    ax.set_title(
+        f"{result['policy']} on {result['env_id']}: {result['n_flights']:,} randomised flights, "
+        f"{100 * result['failure_rate']:.1f} % failed"
+    )
+    buf = io.BytesIO()
+    fig.tight_layout()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())
 
 
 def main(argv: list[str] | None = None) -> None:

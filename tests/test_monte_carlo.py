@@ -3,7 +3,12 @@ any thread count, a clear error on bad input."""
 
 from __future__ import annotations
 
+import json
 import math
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numba
 import pytest
@@ -45,3 +50,29 @@ def test_other_seed_other_flights() -> None:
 def test_bad_input_is_a_clear_error(kwargs: dict, message: str) -> None:
     with pytest.raises(ValueError, match=message):
         batched_monte_carlo(**kwargs)
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    root = Path(__file__).resolve().parents[1]
+    env = dict(os.environ, PYTHONPATH=str(root))
+    return subprocess.run(
+        [sys.executable, "-m", "lucontrol_env.cli", "montecarlo", *args],
+        capture_output=True, text=True, timeout=300, env=env, cwd=root,
+    )  # fmt: skip
+
+
+def test_cli_writes_every_flight_and_a_histogram(tmp_path: Path) -> None:
+    p = _cli("--n", "8", "--seed", "3", "--out", str(tmp_path), "--json")
+    assert p.returncode == 0, p.stderr
+    summary = json.loads(p.stdout)
+    full = json.loads((tmp_path / "monte_carlo.json").read_text())
+    assert summary["n_flights"] == 8 and len(full["flights"]["E_bar_ft"]) == 8
+    assert summary["E_bar_mean_ft"] == batched_monte_carlo(8, seed=3)["E_bar_mean_ft"]
+    assert (tmp_path / "monte_carlo.png").read_bytes().startswith(b"\x89PNG")
+
+
+@pytest.mark.parametrize("args", [("--n", "0"), ("--n", "many"), ("--policy", "ppo")])
+def test_cli_bad_arguments_exit_2_with_one_line(args: tuple[str, ...]) -> None:
+    p = _cli(*args)
+    assert p.returncode == 2
+    assert "montecarlo" in p.stderr and "Traceback" not in p.stderr
