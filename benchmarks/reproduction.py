@@ -103,14 +103,14 @@ def model_flight_reference(duration_s: float = 60.0, dt_s: float = 0.01, seed: i
 
     From trimmed level flight at 20,000 ft, Mach 0.7 the model is flown open loop under the trim
     controls plus smooth stabilator (+-1 deg) and throttle (+-8 deg) sinusoids; the states are
-    sampled every ``dt_s``, ``s_dot = f(s, u*)`` from the dynamics and ``s_ddot`` by central
-    differences of ``s_dot``. Zero initial error on it must give near-zero tracking error.
+    sampled every ``dt_s`` and tabulated as the climb reference is
+    (:func:`lucontrol_env.climb_data.tabulate`: ``s_dot = f(s, u*)``, ``s_ddot`` of the kinematic
+    states in closed form). Zero initial error on it must give near-zero tracking error.
     """
     from lucontrol_env.airframe import load_airframe
     from lucontrol_env.atmosphere import speed_of_sound_fps
-    from lucontrol_env.dynamics import state_derivative_nominal
+    from lucontrol_env.climb_data import tabulate
     from lucontrol_env.integrate import simulate
-    from lucontrol_env.references import Reference
     from lucontrol_env.trim import solve_trim
 
     airframe = load_airframe()
@@ -128,22 +128,10 @@ def model_flight_reference(duration_s: float = 60.0, dt_s: float = 0.01, seed: i
         ]
     )
     states = simulate(airframe.arrays, x0, u[:-1], dt_s)
-    sdot = np.array(
-        [state_derivative_nominal(airframe, s, c) for s, c in zip(states, u, strict=True)]
-    )
-    sddot = np.gradient(sdot, dt_s, axis=0)
-    return Reference(
-        name="model-flight",
-        dt_s=dt_s,
-        state=states,
-        state_dot=sdot,
-        state_ddot=sddot,
-        mask=np.ones(6),
-        control=u,
-        initial_state=states[0].copy(),
-        initial_control=u[0].copy(),
+    return tabulate(
+        states, u, dt_s, airframe, name="model-flight",
         metadata={"kind": "open-loop flight of the nominal model", "seed": seed},
-    )
+    )  # fmt: skip
 
 
 def _make_env(job: Job):

@@ -122,14 +122,15 @@ def render_markdown(repro, idx: dict, data: dict[str, Any]) -> str:
                         f"{r['E_max_half_dt_ft']:.4g}", f"{100 * r['relative_change']:.1f} %",
                         r["kind"]]
                        for r in bad]), "",
-               "Kinds: *near-zero error* - both E_max at most 10 ft, from zero initial error, where "
-               "a relative change measures the reference's own sampling (the climb reference is "
-               "exact at its 0.02 s samples and interpolated between them; the model-flight "
-               "reference's s_ddot is a finite difference); *II re-optimises Delta* - controller "
+               "Kinds: *near-zero error* - both E_max at most 10 ft, where the relative change is that "
+               "of a few feet or less (the climb reference is exact at its 0.02 s samples and "
+               "interpolated linearly between them, which a finer control interval reads); "
+               "*II re-optimises Delta* - controller "
                "II picks Delta afresh at every step by Brent's method, so its gain history, and "
-               "with it E_max, changes with the sampling. The others are closed loops riding the "
-               "throttle and stabilator limits, whose saturation timing moves with the sample "
-               "instants. `lucontrol reproduce --control-dt-s 0.01` repeats the check at "
+               "with it E_max, changes with the sampling. The others are Lu I and III flights "
+               "riding the throttle and stabilator limits, whose saturation timing moves with the "
+               "sample instants, or flying the model flight with h and theta only, where the "
+               "uncontrolled speed drifts. `lucontrol reproduce --control-dt-s 0.01` repeats the check at "
                "0.01 -> 0.005 s.", ""]  # fmt: skip
     q = data["qp_vs_clip"]
     md += ["## Beyond the paper: exact box minimiser (III-QP) against limiting", "",
