@@ -149,3 +149,11 @@ def test_mesh_and_method_independence(climb):
     assert radau.success and fine.success
     assert radau.final_time_s == pytest.approx(climb.final_time_s, rel=2e-3)
     assert fine.final_time_s == pytest.approx(climb.final_time_s, rel=2e-3)
+
+
+@pytest.mark.parametrize("thrust", [0.0, -47_600.0, float("nan")])
+def test_climb_thrust_study_rejects_a_non_positive_thrust(thrust):
+    from benchmarks.climb_thrust import climb_time_at_thrust
+
+    with pytest.raises(ValueError, match="thrust_sls_lbf must be positive"):
+        climb_time_at_thrust(thrust)
