@@ -73,6 +73,14 @@ def test_wide_reward_file_differs_from_ppo_only_in_the_reward():
     assert wide == base
 
 
+def test_calm_file_differs_from_ppo_only_in_the_optimiser():
+    calm = read_entry(HYPERPARAMS_DIR / "ppo_calm.yml", "LuClimb-v0")
+    base = read_entry(HYPERPARAMS_DIR / "ppo.yml", "LuClimb-v0")
+    changed = {k for k in base.keys() | calm.keys() if base.get(k) != calm.get(k)}
+    assert changed == {"n_envs", "batch_size", "learning_rate"}
+    assert (calm["n_envs"], calm["batch_size"], calm["learning_rate"]) == (16, 512, 1e-4)
+
+
 def test_wide_reward_keeps_a_gradient_at_large_altitude_errors():
     from baselines.rl.wrappers import TrainingReward, TrainingRewardWide, tracking_reward
 
