@@ -155,14 +155,20 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
     out = batched_monte_carlo(args.n, args.policy, args.seed, progress=not args.json)
-    if args.json:
-        print(json.dumps(out, indent=2))
-        return
-    print(
-        f"{out['n_flights']:,} {out['policy']} climbs in {out['wall_time_s']:.1f} s "
-        f"({out['aircraft_steps_per_s']:,.0f} aircraft-steps/s, env and controller): E_bar mean "
-        f"{out['E_bar_mean_ft']:.0f} ft, 95th percentile {out['E_bar_p95_ft']:.0f} ft, worst "
-        f"{out['E_bar_worst_ft']:.0f} ft; {100 * out['failure_rate']:.1f} % crashed or departed"
+    print(json.dumps(out, indent=2) if args.json else summary_line(out))
+
+
+def summary_line(result: dict[str, Any]) -> str:
+    """One line of a :func:`batched_monte_carlo` result for people (n/a if every flight failed)."""
+
+    def ft(key: str) -> str:
+        return "n/a" if result[key] is None else f"{result[key]:,.0f} ft"
+
+    return (
+        f"{result['n_flights']:,} {result['policy']} flights in {result['wall_time_s']:.1f} s "
+        f"({result['aircraft_steps_per_s']:,.0f} aircraft-steps/s, env and controller): E_bar mean "
+        f"{ft('E_bar_mean_ft')}, 95th percentile {ft('E_bar_p95_ft')}, worst "
+        f"{ft('E_bar_worst_ft')}; {100 * result['failure_rate']:.1f} % crashed or departed"
     )
 
 

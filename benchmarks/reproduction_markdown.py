@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from benchmarks.reproduction_report import POLICY_LABEL, _fmt, _paper
+from benchmarks.reproduction_report import NEAR_ZERO_FT, POLICY_LABEL, _fmt, _paper
 
 _HOLDS = {True: "**holds**", False: "**does not hold**", None: "not evaluated"}
 
@@ -122,7 +122,8 @@ def render_markdown(repro, idx: dict, data: dict[str, Any]) -> str:
                         f"{r['E_max_half_dt_ft']:.4g}", f"{100 * r['relative_change']:.1f} %",
                         r["kind"]]
                        for r in bad]), "",
-               "Kinds: *near-zero error* - both E_max at most 10 ft, where the relative change is that "
+               f"Kinds: *near-zero error* - both E_max at most {NEAR_ZERO_FT:g} ft, where the relative "
+               "change is that "
                "of a few feet or less (the climb reference is exact at its 0.02 s samples and "
                "interpolated linearly between them, which a finer control interval reads); "
                "*II re-optimises Delta* - controller "
@@ -130,8 +131,8 @@ def render_markdown(repro, idx: dict, data: dict[str, Any]) -> str:
                "with it E_max, changes with the sampling. The others are Lu I and III flights "
                "riding the throttle and stabilator limits, whose saturation timing moves with the "
                "sample instants, or flying the model flight with h and theta only, where the "
-               "uncontrolled speed drifts. `lucontrol reproduce --control-dt-s 0.01` repeats the check at "
-               "0.01 -> 0.005 s.", ""]  # fmt: skip
+               "uncontrolled speed drifts. `lucontrol reproduce --control-dt-s DT` repeats the check "
+               "at DT -> DT/2.", ""]  # fmt: skip
     q = data["qp_vs_clip"]
     md += ["## Beyond the paper: exact box minimiser (III-QP) against limiting", "",
            f"Over {len(q['rows'])} paired flights the exact minimiser of III's J over the control box "

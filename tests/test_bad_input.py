@@ -10,10 +10,7 @@ from __future__ import annotations
 import importlib.util
 import io
 import json
-import os
 import shutil
-import subprocess
-import sys
 import tempfile
 import zipfile
 from concurrent.futures import ThreadPoolExecutor
@@ -22,6 +19,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+from cli_run import run_lucontrol
 
 import lucontrol_env
 from lucontrol_env import climb_data
@@ -680,20 +678,6 @@ def _cli_cases(tmp: Path, model_dir: Path | None) -> dict[str, tuple[tuple[str, 
     return cases
 
 
-def _run_cli(argv: tuple[str, ...]) -> subprocess.CompletedProcess:
-    env = dict(os.environ)
-    env.pop("LUCONTROL_DEBUG", None)
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO), env.get("PYTHONPATH")]))
-    return subprocess.run(
-        [sys.executable, "-m", "lucontrol_env.cli", *argv],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        env=env,
-        cwd=REPO,
-    )
-
-
 _HAS_SB3 = importlib.util.find_spec("stable_baselines3") is not None
 #: Cases also run as a real subprocess (one or more per subcommand); all run in-process.
 SUBPROCESS_CASES = (
@@ -730,7 +714,7 @@ def subprocess_results(cli_cases):
     """The subprocess cases, run a few at a time."""
     names = [n for n in SUBPROCESS_CASES if n in cli_cases]
     with ThreadPoolExecutor(max_workers=3) as pool:
-        futures = {n: pool.submit(_run_cli, cli_cases[n][0]) for n in names}
+        futures = {n: pool.submit(run_lucontrol, *cli_cases[n][0]) for n in names}
         return {n: f.result() for n, f in futures.items()}
 
 

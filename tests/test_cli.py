@@ -3,24 +3,14 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
-
-
-def run(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "lucontrol_env.cli", *args],
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+from cli_run import run_lucontrol
 
 
 def test_trim_json():
-    p = run("trim", "--altitude-ft", "9800", "--mach", "0.5", "--json")
+    p = run_lucontrol("trim", "--altitude-ft", "9800", "--mach", "0.5", "--json")
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout)
     assert out["feasible"] is True
@@ -28,13 +18,13 @@ def test_trim_json():
 
 
 def test_envelope_json():
-    p = run("envelope", "--json")
+    p = run_lucontrol("envelope", "--json")
     assert p.returncode == 0, p.stderr
     json.loads(p.stdout)
 
 
 def test_fly_trim_hold_prints_finite_metrics():
-    p = run("fly", "LuChallenge1-v0", "--policy", "trim-hold", "--json")
+    p = run_lucontrol("fly", "LuChallenge1-v0", "--policy", "trim-hold", "--json")
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout)
     assert np.isfinite(out["E_max_ft"]) and np.isfinite(out["E_bar_ft"])
@@ -56,7 +46,7 @@ def test_fly_trim_hold_prints_finite_metrics():
     ],
 )
 def test_bad_arguments_exit_2_with_one_line(args):
-    p = run(*args)
+    p = run_lucontrol(*args)
     assert p.returncode == 2, (p.returncode, p.stdout, p.stderr)
     assert "Traceback" not in p.stderr
     assert len(p.stderr.strip().splitlines()) == 1, p.stderr

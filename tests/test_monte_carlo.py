@@ -5,13 +5,11 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numba
 import pytest
+from cli_run import run_lucontrol
 
 from benchmarks.monte_carlo import batched_monte_carlo
 
@@ -52,17 +50,8 @@ def test_bad_input_is_a_clear_error(kwargs: dict, message: str) -> None:
         batched_monte_carlo(**kwargs)
 
 
-def _cli(*args: str) -> subprocess.CompletedProcess:
-    root = Path(__file__).resolve().parents[1]
-    env = dict(os.environ, PYTHONPATH=str(root))
-    return subprocess.run(
-        [sys.executable, "-m", "lucontrol_env.cli", "montecarlo", *args],
-        capture_output=True, text=True, timeout=300, env=env, cwd=root,
-    )  # fmt: skip
-
-
 def test_cli_writes_every_flight_and_a_histogram(tmp_path: Path) -> None:
-    p = _cli("--n", "8", "--seed", "3", "--out", str(tmp_path), "--json")
+    p = run_lucontrol("montecarlo", "--n", "8", "--seed", "3", "--out", str(tmp_path), "--json")
     assert p.returncode == 0, p.stderr
     summary = json.loads(p.stdout)
     full = json.loads((tmp_path / "monte_carlo.json").read_text())
@@ -73,6 +62,6 @@ def test_cli_writes_every_flight_and_a_histogram(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("args", [("--n", "0"), ("--n", "many"), ("--policy", "ppo")])
 def test_cli_bad_arguments_exit_2_with_one_line(args: tuple[str, ...]) -> None:
-    p = _cli(*args)
+    p = run_lucontrol("montecarlo", *args)
     assert p.returncode == 2
     assert "montecarlo" in p.stderr and "Traceback" not in p.stderr

@@ -3,28 +3,18 @@
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from cli_run import run_lucontrol
 
 from lucontrol_env.suites import SUITES, monte_carlo, suite
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _run(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    return subprocess.run(
-        [sys.executable, "-m", "lucontrol_env.cli", *args],
-        capture_output=True, text=True, timeout=timeout, env=env, cwd=ROOT,
-    )  # fmt: skip
-
-
 def test_fly_lu3_json() -> None:
-    p = _run("fly", "LuChallenge1-v0", "--policy", "lu3", "--json")
+    p = run_lucontrol("fly", "LuChallenge1-v0", "--policy", "lu3", "--json")
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout)
     assert out["policy"] == "lu3" and out["finished"]
@@ -32,13 +22,13 @@ def test_fly_lu3_json() -> None:
 
 
 def test_fly_open_loop_without_controls_is_a_clear_error() -> None:
-    p = _run("fly", "LuChallenge1-v0", "--policy", "open-loop")
+    p = run_lucontrol("fly", "LuChallenge1-v0", "--policy", "open-loop")
     assert p.returncode == 2
     assert "no stored controls" in p.stderr
 
 
 def test_reproduce_quick(tmp_path: Path) -> None:
-    p = _run("reproduce", "--quick", "--out", str(tmp_path), "--json", "--workers", "2")
+    p = run_lucontrol("reproduce", "--quick", "--out", str(tmp_path), "--json", "--workers", "2")
     assert p.returncode == 0, p.stderr
     data = json.loads(p.stdout)
     assert {c["claim"] for c in data["claims"]}
@@ -50,14 +40,16 @@ def test_reproduce_quick(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("value", ["0", "-0.02", "0.5", "nan"])
 def test_reproduce_rejects_a_bad_control_interval(tmp_path: Path, value: str) -> None:
-    p = _run("reproduce", "--quick", "--out", str(tmp_path), f"--control-dt-s={value}")
+    p = run_lucontrol("reproduce", "--quick", "--out", str(tmp_path), f"--control-dt-s={value}")
     assert p.returncode == 2
     assert "control_dt_s must be in [0.002, 0.1] s" in p.stderr
     assert not any(tmp_path.iterdir())
 
 
 def test_reproduce_quick_at_100_hz(tmp_path: Path) -> None:
-    p = _run("reproduce", "--quick", "--out", str(tmp_path), "--json", "--control-dt-s", "0.01")
+    p = run_lucontrol(
+        "reproduce", "--quick", "--out", str(tmp_path), "--json", "--control-dt-s", "0.01"
+    )
     assert p.returncode == 0, p.stderr
     full = json.loads((tmp_path / "reproduction.json").read_text())
     assert full["control_dt_s"] == 0.01

@@ -75,46 +75,45 @@ def format_report(result: dict[str, Any]) -> str:
             )
     ppo = result.get("ppo")
     if ppo:
-        lines.append("")
-        if "skipped" in ppo:
-            lines.append(f"PPO: skipped ({ppo['skipped']})")
-        else:
-            lines.append(
-                f"SB3 PPO training ({ppo['env_id']}, DummyVecEnv of {ppo['n_envs']}, "
-                f"{ppo['total_steps']} steps): {ppo['lu_steps_per_s']:,.0f} steps/s; Pendulum-v1 "
-                f"{ppo['pendulum_steps_per_s']:,.0f} steps/s; ratio "
-                f"{ppo['ratio_to_pendulum']:.2f}; batched adapter "
-                f"{ppo['lu_batched_adapter_steps_per_s']:,.0f} steps/s"
-            )
+        lines += _section("PPO", ppo, lambda p: [
+            f"SB3 PPO training ({p['env_id']}, DummyVecEnv of {p['n_envs']}, {p['total_steps']} "
+            f"steps): {p['lu_steps_per_s']:,.0f} steps/s; Pendulum-v1 "
+            f"{p['pendulum_steps_per_s']:,.0f} steps/s; ratio {p['ratio_to_pendulum']:.2f}; "
+            f"batched adapter {p['lu_batched_adapter_steps_per_s']:,.0f} steps/s"
+        ])  # fmt: skip
     control = result.get("control")
     if control:
-        lines.append("")
-        if "skipped" in control:
-            lines.append(f"controllers: skipped ({control['skipped']})")
-        else:
-            lines.append("controller evaluations/s (beside the batched env's aircraft-steps/s):")
-            for r in control["rows"]:
-                if "error" in r:
-                    lines.append(f"  {r['controller']:>4} N={r['n_envs']:<5} error: {r['error']}")
-                    continue
-                lines.append(
-                    f"  {r['controller']:>4} N={r['n_envs']:<5} {r['evaluations_per_s']:>14,.0f}"
-                    f"   env {_fmt(r['env_aircraft_steps_per_s']):>12}"
-                    f"   ratio {_fmt(r['ratio_to_env_step'], 2)}"
-                )
+        lines += _section("controllers", control, _control_lines)
     mc = result.get("monte_carlo")
     if mc:
-        lines.append("")
-        if "skipped" in mc:
-            lines.append(f"Monte-Carlo: skipped ({mc['skipped']})")
-        else:
-            lines.append(
-                f"Monte-Carlo ({mc['env_id']}, {mc['policy']} batched, paper randomisation): "
-                f"{mc['n_flights']:,} flights in {mc['wall_time_s']:.1f} s "
-                f"({mc['aircraft_steps_per_s']:,.0f} aircraft-steps/s with the controller); "
-                f"E_bar mean {mc['E_bar_mean_ft']:,.0f} ft, {100 * mc['failure_rate']:.1f} % failed"
-            )
+        lines += _section("Monte-Carlo", mc, lambda m: [
+            f"Monte-Carlo ({m['env_id']}, {m['policy']} batched, paper randomisation): "
+            f"{m['n_flights']:,} flights in {m['wall_time_s']:.1f} s "
+            f"({m['aircraft_steps_per_s']:,.0f} aircraft-steps/s with the controller); "
+            f"E_bar mean {m['E_bar_mean_ft']:,.0f} ft, {100 * m['failure_rate']:.1f} % failed"
+        ])  # fmt: skip
     return "\n".join(lines)
+
+
+def _section(label: str, data: dict, render) -> list[str]:
+    """A blank line, then ``label: skipped (why)`` or ``render(data)``."""
+    if "skipped" in data:
+        return ["", f"{label}: skipped ({data['skipped']})"]
+    return ["", *render(data)]
+
+
+def _control_lines(control: dict) -> list[str]:
+    lines = ["controller evaluations/s (beside the batched env's aircraft-steps/s):"]
+    for r in control["rows"]:
+        if "error" in r:
+            lines.append(f"  {r['controller']:>4} N={r['n_envs']:<5} error: {r['error']}")
+            continue
+        lines.append(
+            f"  {r['controller']:>4} N={r['n_envs']:<5} {r['evaluations_per_s']:>14,.0f}"
+            f"   env {_fmt(r['env_aircraft_steps_per_s']):>12}"
+            f"   ratio {_fmt(r['ratio_to_env_step'], 2)}"
+        )
+    return lines
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 
 def _montecarlo(args: argparse.Namespace) -> int:
-    from benchmarks.monte_carlo import batched_monte_carlo, plot_monte_carlo
+    from benchmarks.monte_carlo import batched_monte_carlo, plot_monte_carlo, summary_line
     from lucontrol_env.commands._common import atomic_write_text, print_json
 
     result = batched_monte_carlo(
@@ -26,13 +26,7 @@ def _montecarlo(args: argparse.Namespace) -> int:
     if args.json:
         print_json(summary)
     else:
-        print(
-            f"{summary['n_flights']:,} {summary['policy']} flights in {summary['wall_time_s']:.1f} s "
-            f"({summary['aircraft_steps_per_s']:,.0f} aircraft-steps/s): E_bar mean "
-            f"{summary['E_bar_mean_ft']:,.0f} ft, 95th percentile {summary['E_bar_p95_ft']:,.0f} ft, "
-            f"worst {summary['E_bar_worst_ft']:,.0f} ft; {100 * summary['failure_rate']:.1f} % "
-            "crashed or departed"
-        )
+        print(summary_line(summary))
     return 0
 
 
