@@ -4,9 +4,11 @@ The paper's controllers (Secs. II and IV) minimise the tracking error predicted 
 ``Delta`` ahead, in closed form:
 
 * **I** (``lu1``): Eq. 14 / Eq. 9 with Eqs. 10-13, ``Delta = 0.1 s``;
-* **II** (``lu2``): the same law, ``Delta`` chosen at every control step in ``[0.1, 30] s`` by Brent's
-  bounded minimisation of ``J_k`` (Eq. 6) with the saturated Eq. 9 control; optional first-order
-  smoothing of ``Delta``; the ``Delta`` used is exposed as ``policy.last_extras["delta_s"]``;
+* **II** (``lu2``): the same law, ``Delta`` chosen at every control step in ``[0.1, 30] s`` as the
+  global minimiser of ``J_k`` (Eq. 6) with the saturated Eq. 9 control (log grid, then Brent's
+  bounded method), ties of a flat ``J_k`` going to the ``Delta`` nearest 1 s (see
+  :mod:`baselines.lu_law`); optional first-order smoothing of ``Delta``; the ``Delta`` used is
+  exposed as ``policy.last_extras["delta_s"]``;
 * **III** (``lu3``): Eq. 25 with Eqs. 26-31 (derivative feedback), ``Delta = 1.0 s``;
 * **III-QP** (``lu3-qp``, beyond the paper): the exact minimiser of III's quadratic J over the
   control box instead of limiting each control.
@@ -120,6 +122,7 @@ class LuController:
         delta_bounds_s: Law II's search interval for Delta (s).
         delta_filter_s: Law II's first-order smoothing time constant on Delta (s); 0 for none.
         delta_xtol_s: Law II's Brent tolerance on Delta (s).
+        delta_tie_weight: Law II's tie-break weight eps: it minimises ``J_k(D) + eps ln^2(D / 1 s)``.
         airframe: Nominal model tables (default the shipped ones).
     """
 
@@ -137,6 +140,7 @@ class LuController:
         delta_bounds_s: tuple[float, float] = (0.1, 30.0),
         delta_filter_s: float = 0.0,
         delta_xtol_s: float = 1e-3,
+        delta_tie_weight: float = 1e-10,
         airframe: Airframe | None = None,
     ) -> None:
         laws = {"I": lu_law.LAW_I, "II": lu_law.LAW_II, "III": lu_law.LAW_III}
@@ -152,6 +156,8 @@ class LuController:
             raise ValueError(f"delta_s must be positive; got {delta_s!r}")
         if not (np.isfinite(delta_filter_s) and delta_filter_s >= 0.0):
             raise ValueError(f"delta_filter_s must be >= 0; got {delta_filter_s!r}")
+        if not (np.isfinite(delta_tie_weight) and delta_tie_weight >= 0.0):
+            raise ValueError(f"delta_tie_weight must be >= 0; got {delta_tie_weight!r}")
         if not (np.isfinite(derivative_time_s) and derivative_time_s >= 0.0):
             raise ValueError(f"derivative_time_s must be >= 0; got {derivative_time_s!r}")
         self.law = law
@@ -170,6 +176,7 @@ class LuController:
         p[lu_law.P_TAU] = delta_filter_s
         p[lu_law.P_XTOL] = delta_xtol_s
         p[lu_law.P_REG] = 1e-9
+        p[lu_law.P_TIE] = delta_tie_weight
         self.params = p
         self._delta_filter = np.zeros(0)
         self._time_prev = np.zeros(0)
@@ -234,7 +241,7 @@ class LuControllerI(LuController):
 
 
 class LuControllerII(LuController):
-    """Controller II: Eq. 14 with Delta in [0.1, 30] s optimised by Brent at every step (Table 1)."""
+    """Controller II: Eq. 14 with Delta in [0.1, 30] s re-optimised at every step (Table 1)."""
 
     name = "lu2"
 

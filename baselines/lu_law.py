@@ -33,9 +33,18 @@ unconstrained optimum if inside, else the best of the four edges' 1-D minimisers
 included by clipping on each edge).
 
 *Controller II.* D at each step minimises ``J_k(D) = J(D, du_sat(D))`` (Eq. 6 with the Eq. 9
-control as applied, i.e. saturated) over ``[D_min, D_max]`` by Brent's bounded method (the
-algorithm of ``scipy.optimize.fminbound``), safeguarded by the candidates ``D_min``, 1 s and
-``D_max``, so the chosen D is never worse than any of them. An optional first-order filter
+control as applied, i.e. saturated) over ``[D_min, D_max]``. ``J_k`` is often flat: when the
+controlled variables are as many as the controls and Q2 = 0 (the paper's Table 1 choice, h and
+theta) the unsaturated Eq. 9 control zeroes the predicted errors, so ``J_k(D) = 0`` (to rounding) for
+every D at which it stays inside the limits, and a plain minimiser returns whichever of those D
+rounding favours (so D, the gain 1/D and the flight change with the sampling instants). The paper
+does not say how such ties are broken; here they go to the D nearest 1 s (in ratio; the horizon of
+controller III, the paper's "modest gain") by minimising ``J_k(D) + eps ln^2(D / 1 s)``,
+``eps = 1e-10`` (at most 3e-9, the J of a 0.0008 ft altitude error: far above rounding, far below
+any error that matters). The minimum is global: the cost is sampled at 16
+log-spaced D (and at 1 s), and Brent's bounded method (the algorithm of
+``scipy.optimize.fminbound``) refines the best sample between its neighbours, so the chosen D is a
+function of the state and never worse than any sample. An optional first-order filter
 ``D_f += (D* - D_f)(1 - exp(-dt / tau))`` smooths D (the paper's remark); the control then uses D_f.
 """
 
@@ -68,8 +77,10 @@ from lucontrol_env.airframe import ModelArrays
 LAW_I, LAW_II, LAW_III = 0, 1, 2
 SAT_CLIP, SAT_QP = 0, 1
 #: Layout of the parameter vector of the kernels.
-P_LAW, P_DELTA, P_DMIN, P_DMAX, P_SAT, P_TAU, P_XTOL, P_REG = range(8)
-N_PARAMS = 8
+P_LAW, P_DELTA, P_DMIN, P_DMAX, P_SAT, P_TAU, P_XTOL, P_REG, P_TIE = range(9)
+N_PARAMS = 9
+#: Log-spaced horizons at which controller II samples its cost before Brent's refinement.
+DELTA_GRID_POINTS = 16
 _X1_STATE = (2, 4, 5)
 _X2_STATE = (0, 1, 3)
 _CANDIDATE_DELTA_S = 1.0
@@ -209,17 +220,30 @@ def cost_at_delta(
 
 
 @njit(cache=True)
-def optimal_delta(
+def tie_broken_cost(
+    w: np.ndarray, delta_s: float, weights: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+    saturation: int, reg_rel: float, tie_weight: float,
+) -> float:  # fmt: skip
+    """What controller II minimises: ``J_k(D) + eps ln^2(D / 1 s)`` (``eps = tie_weight``), see the
+    module."""
+    lg = np.log(delta_s / _CANDIDATE_DELTA_S)
+    return (
+        cost_at_delta(w, delta_s, weights, lower, upper, saturation, reg_rel) + tie_weight * lg * lg
+    )
+
+
+@njit(cache=True)
+def _brent_bounded(
     w: np.ndarray, weights: np.ndarray, lower: np.ndarray, upper: np.ndarray, saturation: int,
-    reg_rel: float, a: float, b: float, xatol: float,
+    reg_rel: float, tie_weight: float, a: float, b: float, xatol: float,
 ) -> tuple[float, float]:  # fmt: skip
-    """Brent's bounded minimisation of :func:`cost_at_delta` on ``[a, b]`` (the algorithm of
-    ``scipy.optimize.fminbound``), safeguarded by the candidates a, 1 s, b. Returns ``(D, J)``."""
+    """Brent's bounded minimisation of :func:`tie_broken_cost` on ``[a, b]`` (the algorithm of
+    ``scipy.optimize.fminbound``). Returns ``(D, cost)``."""
     lo, hi = a, b
     fulc = lo + _GOLDEN * (hi - lo)
     nfc, xf = fulc, fulc
     rat = e = 0.0
-    fx = cost_at_delta(w, xf, weights, lower, upper, saturation, reg_rel)
+    fx = tie_broken_cost(w, xf, weights, lower, upper, saturation, reg_rel, tie_weight)
     ffulc = fnfc = fx
     xm = 0.5 * (lo + hi)
     tol1 = _SQRT_EPS * abs(xf) + xatol / 3.0
@@ -250,7 +274,7 @@ def optimal_delta(
             rat = _GOLDEN * e
         step = max(abs(rat), tol1)
         x = xf + step if rat >= 0.0 else xf - step
-        fu = cost_at_delta(w, x, weights, lower, upper, saturation, reg_rel)
+        fu = tie_broken_cost(w, x, weights, lower, upper, saturation, reg_rel, tie_weight)
         n_eval += 1
         if fu <= fx:
             if x >= xf:
@@ -273,13 +297,41 @@ def optimal_delta(
         xm = 0.5 * (lo + hi)
         tol1 = _SQRT_EPS * abs(xf) + xatol / 3.0
         tol2 = 2.0 * tol1
-    best_d, best_j = xf, fx
-    for cand in (a, _CANDIDATE_DELTA_S, b):
-        if a <= cand <= b:
-            jc = cost_at_delta(w, cand, weights, lower, upper, saturation, reg_rel)
-            if jc < best_j:
-                best_d, best_j = cand, jc
-    return best_d, best_j
+    return xf, fx
+
+
+@njit(cache=True)
+def optimal_delta(
+    w: np.ndarray, weights: np.ndarray, lower: np.ndarray, upper: np.ndarray, saturation: int,
+    reg_rel: float, a: float, b: float, xatol: float, tie_weight: float,
+) -> tuple[float, float]:  # fmt: skip
+    """Controller II's horizon: the global minimiser of :func:`tie_broken_cost` on ``[a, b]``.
+
+    The cost is first sampled at ``DELTA_GRID_POINTS`` log-spaced horizons (and at 1 s); Brent's
+    bounded method then refines the best sample within its two neighbours. Returns ``(D, J_k(D))``
+    (``J_k`` without the tie-break term)."""
+    n = DELTA_GRID_POINTS
+    ratio = (b / a) ** (1.0 / (n - 1))
+    best_i, best_d, best_c = 0, a, np.inf
+    g = a
+    for i in range(n):
+        g = b if i == n - 1 else g
+        c = tie_broken_cost(w, g, weights, lower, upper, saturation, reg_rel, tie_weight)
+        if c < best_c:
+            best_i, best_d, best_c = i, g, c
+        g *= ratio
+    lo = a * ratio ** max(best_i - 1, 0)
+    hi = b if best_i >= n - 2 else a * ratio ** (best_i + 1)
+    d_b, c_b = _brent_bounded(w, weights, lower, upper, saturation, reg_rel, tie_weight,
+                              lo, hi, xatol)  # fmt: skip
+    if c_b < best_c:
+        best_d, best_c = d_b, c_b
+    if a <= _CANDIDATE_DELTA_S <= b:
+        c = tie_broken_cost(w, _CANDIDATE_DELTA_S, weights, lower, upper, saturation, reg_rel,
+                            tie_weight)  # fmt: skip
+        if c < best_c:
+            best_d, best_c = _CANDIDATE_DELTA_S, c
+    return best_d, best_c - tie_weight * np.log(best_d / _CANDIDATE_DELTA_S) ** 2
 
 
 @njit(cache=True)
@@ -299,7 +351,16 @@ def control_one(
     if ok:
         if law == LAW_II:
             d_star, _ = optimal_delta(
-                w, weights, lower, upper, sat, reg, params[P_DMIN], params[P_DMAX], params[P_XTOL]
+                w,
+                weights,
+                lower,
+                upper,
+                sat,
+                reg,
+                params[P_DMIN],
+                params[P_DMAX],
+                params[P_XTOL],
+                params[P_TIE],
             )
             t_now = obs[38] * 100.0
             tau = params[P_TAU]

@@ -36,6 +36,8 @@ from lucontrol_env.suites import SUITES, TABLE1_CONTROLLER_II, Case
 PAPER_NUMBERS_FILE = Path(__file__).resolve().parent / "paper_numbers.json"
 CONTROL_DT_S = 0.02
 MODEL_FLIGHT_ENV = "model-flight"
+#: Interval (s) at which controller II's Delta history is kept for the control-interval check.
+DELTA_TRACE_S = 0.1
 FIGURE_CASES = {
     ("comparison", "-5 deg alpha0"),
     ("robustness", "wind (Eq. 32)"),
@@ -176,10 +178,12 @@ def run_job(job: Job) -> dict[str, Any]:
     }
     if "delta_s" in record.extras:
         d = record.extras["delta_s"]
+        step = max(1, int(round(DELTA_TRACE_S / job.control_dt_s)))
         out["delta_s"] = {
             "min": float(d.min()),
             "median": float(np.median(d)),
             "max": float(d.max()),
+            "trace": [float(v) for v in d[::step]],
         }
     if job.keep_record:
         out["record"] = record

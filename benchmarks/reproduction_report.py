@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from benchmarks.reproduction import DELTA_TRACE_S
 from lucontrol_env.suites import TABLE1_CONTROLLER_II
 
 POLICY_LABEL = {"lu1": "I", "lu2": "II", "lu3": "III", "lu3-qp": "III-QP", "open-loop": "open loop"}
@@ -72,6 +73,19 @@ def _halving_kind(policy: str, e0: float, e1: float) -> str:
     return ""
 
 
+def delta_branch_time_s(a: dict | None, b: dict | None, factor: float = 2.0) -> float | None:
+    """First time (s) at which two flights' Delta histories (kept every ``DELTA_TRACE_S``) differ
+    by more than ``factor``; ``None`` if they never do or either has none."""
+    ta = ((a or {}).get("delta_s") or {}).get("trace")
+    tb = ((b or {}).get("delta_s") or {}).get("trace")
+    if not ta or not tb:
+        return None
+    n = min(len(ta), len(tb))
+    ratio = np.abs(np.log(np.asarray(ta[:n]) / np.asarray(tb[:n])))
+    parted = np.flatnonzero(ratio > np.log(factor))
+    return float(parted[0] * DELTA_TRACE_S) if parted.size else None
+
+
 def halving_check(results: list[dict]) -> dict[str, Any]:
     """Relative change of E_max when the control interval is halved, per flight."""
     base = {}
@@ -94,6 +108,7 @@ def halving_check(results: list[dict]) -> dict[str, Any]:
             "E_max_ft": e0, "E_max_half_dt_ft": e1, "relative_change": rel,
             "within": bool(rel <= HALVING_TOLERANCE or abs(e1 - e0) <= HALVING_ABS_FT),
             "kind": _halving_kind(j.policy, e0, e1),
+            "delta_branch_s": delta_branch_time_s(b, r),
         })  # fmt: skip
     worst = max(rows, key=lambda x: x["relative_change"] if not x["within"] else -1.0, default=None)
     return {

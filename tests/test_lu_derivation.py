@@ -188,6 +188,10 @@ def test_qp_never_worse_than_limiting_in_j() -> None:
     assert qp.saturation == "qp"
 
 
+def _tie_broken(w: np.ndarray, pol, d: float) -> float:
+    return lu_law.tie_broken_cost(w, d, pol.weights, LOWER, UPPER, 0, 1e-9, 1e-10)
+
+
 def test_controller_ii_delta_in_bounds_and_not_worse_than_fixed() -> None:
     env = gym.make("LuChallenge1-v0")
     pol = make_controller("lu2", "LuChallenge1-v0", env)
@@ -199,7 +203,67 @@ def test_controller_ii_delta_in_bounds_and_not_worse_than_fixed() -> None:
         prepare_terms(AF.arrays, obs.astype(np.float64), LOWER, UPPER, w)
         j = lu_law.cost_at_delta(w, d, pol.weights, LOWER, UPPER, 0, 1e-9)
         for fixed in (0.1, 1.0):
-            assert j <= lu_law.cost_at_delta(w, fixed, pol.weights, LOWER, UPPER, 0, 1e-9) + 1e-12
+            j_fixed = lu_law.cost_at_delta(w, fixed, pol.weights, LOWER, UPPER, 0, 1e-9)
+            assert j <= j_fixed + 1e-10 * np.log(0.1) ** 2 + 1e-12
+
+
+def _climb_observations(n: int) -> list[np.ndarray]:
+    """Observations along a lu2 flight of the Table 1 case +80 ft/s V0 (h and theta controlled)."""
+    env = gym.make("LuClimb-v0", perturbation={"velocity_fps": 80.0})
+    pol = make_controller("lu2", "LuClimb-v0", env)
+    obs, _ = env.reset(seed=0)
+    out = []
+    for k in range(n * 100):
+        action, _ = pol.predict(obs)
+        obs, *_ = env.step(action)
+        if k % 100 == 0:
+            out.append(obs.copy())
+    return out
+
+
+def test_controller_ii_delta_is_the_global_minimiser() -> None:
+    """The chosen Delta minimises J_k + eps D over the whole interval (a 3,000-point log grid),
+    not only locally."""
+    env = gym.make("LuClimb-v0")
+    pol = make_controller("lu2", "LuClimb-v0", env)
+    w = new_work()
+    grid = np.geomspace(0.1, 30.0, 3000)
+    for obs in _climb_observations(25):
+        pol.predict(obs)
+        d = float(pol.last_extras["delta_s"][0])
+        prepare_terms(AF.arrays, obs.astype(np.float64), LOWER, UPPER, w)
+        best = min(_tie_broken(w, pol, g) for g in grid)
+        assert _tie_broken(w, pol, d) <= best + 1e-12 + 1e-9 * abs(best)
+
+
+def test_controller_ii_breaks_ties_to_the_delta_nearest_one_second() -> None:
+    """With h and theta controlled by two controls J_k is zero wherever Eq. 9 is unsaturated;
+    II then takes the zero-cost Delta nearest 1 s (in ratio), whatever rounding favours: none
+    nearer, and J_k there no more than the tie-break term allows."""
+    env = gym.make("LuClimb-v0")
+    pol = make_controller("lu2", "LuClimb-v0", env)
+    w = new_work()
+    grid = np.geomspace(0.1, 30.0, 600)
+    flat_seen = 0
+    for obs in _climb_observations(25):
+        pol.predict(obs)
+        d = float(pol.last_extras["delta_s"][0])
+        prepare_terms(AF.arrays, obs.astype(np.float64), LOWER, UPPER, w)
+        j = np.array([lu_law.cost_at_delta(w, g, pol.weights, LOWER, UPPER, 0, 1e-9) for g in grid])
+        zero = j <= 1e-14
+        if zero.sum() < 3:
+            continue
+        flat_seen += 1
+        nearest = grid[zero][np.argmin(np.abs(np.log(grid[zero])))]
+        assert abs(np.log(d)) <= abs(np.log(nearest)) + np.log(grid[1] / grid[0])
+        j_d = lu_law.cost_at_delta(w, d, pol.weights, LOWER, UPPER, 0, 1e-9)
+        assert j_d <= 1e-14 + 1e-10 * np.log(nearest) ** 2
+        # rounding-level perturbations of the state do not move the choice
+        nudged = obs.copy()
+        nudged[4] = np.nextafter(nudged[4], np.float32(np.inf))
+        pol.predict(nudged)
+        assert abs(float(pol.last_extras["delta_s"][0]) - d) <= 2e-3 * max(d, 1.0)
+    assert flat_seen >= 5
 
 
 def test_singular_effectiveness_never_nan() -> None:
