@@ -34,7 +34,11 @@ import numpy as np
 from lucontrol_env.suites import SUITES, TABLE1_CONTROLLER_II, Case
 
 PAPER_NUMBERS_FILE = Path(__file__).resolve().parent / "paper_numbers.json"
-CONTROL_DT_S = 0.02
+#: Control interval of the reproduction (800 Hz): the paper's laws are continuous-time, and at this
+#: interval halving it moves no E_max of controllers I and III by more than 2 % (0.02 s does).
+CONTROL_DT_S = 0.00125
+#: Shortest control interval ``run_reproduction`` accepts (its check then flies half of it).
+MIN_CONTROL_DT_S = 0.001
 MODEL_FLIGHT_ENV = "model-flight"
 #: Interval (s) at which controller II's Delta history is kept for the control-interval check.
 DELTA_TRACE_S = 0.1
@@ -322,13 +326,15 @@ def run_reproduction(
     ``out_dir`` (atomically) and return the JSON summary.
 
     Raises:
-        ValueError: if ``control_dt_s`` is not in [0.002, 0.1] s.
+        ValueError: if ``control_dt_s`` is not in [MIN_CONTROL_DT_S, 0.1] s.
     """
     from benchmarks.reproduction_report import write_report
 
     dt = float(control_dt_s)
-    if not 0.002 <= dt <= 0.1:
-        raise ValueError(f"control_dt_s must be in [0.002, 0.1] s; got {control_dt_s!r}")
+    if not MIN_CONTROL_DT_S <= dt <= 0.1:
+        raise ValueError(
+            f"control_dt_s must be in [{MIN_CONTROL_DT_S:g}, 0.1] s; got {control_dt_s!r}"
+        )
     start = time.perf_counter()
     climb_ok, climb_error = climb_available()
     jobs = build_jobs(quick, climb_ok, dt)

@@ -115,24 +115,35 @@ def render_markdown(repro, idx: dict, data: dict[str, Any]) -> str:
            f"{100 * h['tolerance']:g} % (or {h['absolute_floor_ft']:g} ft) when the control interval "
            f"is halved to {repro.control_dt_s / 2:g} s.", ""]  # fmt: skip
     bad = [r for r in h["rows"] if not r["within"]]
+    md += [
+        "Per controller: "
+        + ", ".join(f"{POLICY_LABEL[p]} {a} of {n}" for p, (a, n) in h["by_controller"].items())
+        + ".",
+        "",
+    ]
     if bad:
         md += [_table(["section", "case", "controller", "E_max ft", "E_max at dt/2 ft", "change",
-                       "kind"],
+                       "kind", "Delta histories part at"],
                       [[r["section"], r["case"], POLICY_LABEL[r["policy"]], f"{r['E_max_ft']:.4g}",
                         f"{r['E_max_half_dt_ft']:.4g}", f"{100 * r['relative_change']:.1f} %",
-                        r["kind"]]
+                        r["kind"], "" if r.get("delta_branch_s") is None
+                        else f"{r['delta_branch_s']:.1f} s"]
                        for r in bad]), "",
                f"Kinds: *near-zero error* - both E_max at most {NEAR_ZERO_FT:g} ft, where the relative "
-               "change is that "
-               "of a few feet or less (the climb reference is exact at its 0.02 s samples and "
-               "interpolated linearly between them, which a finer control interval reads); "
-               "*II re-optimises Delta* - controller "
-               "II picks Delta afresh at every step by Brent's method, so its gain history, and "
-               "with it E_max, changes with the sampling. The others are Lu I and III flights "
+               "change is that of a few feet or less (the climb reference is exact at its 0.02 s "
+               "samples and interpolated linearly between them, which a finer control interval "
+               "reads); *II re-optimises Delta* - controller II's Delta is the global minimiser of "
+               "J_k at every step, and J_k(Delta) often has two separate minima (e.g. near 0.1 s "
+               "and near 20 s); which one is lower flips with a small change of the state, so "
+               "Delta - and with it the gain 1/Delta - jumps (the paper: 'the resulting controls "
+               "may be discontinuous'). Two flights that differ only in their sampling choose "
+               "different minima at the time in the last column (the first time their Delta "
+               "histories differ by more than a factor 2; blank if they never do, the smaller "
+               "differences adding up instead) and fly different paths from then on: "
+               "a discontinuous feedback has no converged control interval. The others are flights "
                "riding the throttle and stabilator limits, whose saturation timing moves with the "
-               "sample instants, or flying the model flight with h and theta only, where the "
-               "uncontrolled speed drifts. `lucontrol reproduce --control-dt-s DT` repeats the check "
-               "at DT -> DT/2.", ""]  # fmt: skip
+               "sample instants. `lucontrol reproduce --control-dt-s DT` repeats the check at "
+               "DT -> DT/2.", ""]  # fmt: skip
     q = data["qp_vs_clip"]
     md += ["## Beyond the paper: exact box minimiser (III-QP) against limiting", "",
            f"Over {len(q['rows'])} paired flights the exact minimiser of III's J over the control box "

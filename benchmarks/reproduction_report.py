@@ -66,11 +66,21 @@ NEAR_ZERO_FT = 10.0
 
 def _halving_kind(policy: str, e0: float, e1: float) -> str:
     """Why a flight's E_max may move with the control interval (a label for the report)."""
-    if max(e0, e1) <= NEAR_ZERO_FT:
-        return "near-zero error"
     if policy == "lu2":
         return "II re-optimises Delta"
+    if max(e0, e1) <= NEAR_ZERO_FT:
+        return "near-zero error"
     return ""
+
+
+def _per_controller(rows: list[dict]) -> dict[str, tuple[int, int]]:
+    """``{policy: (within, flights)}`` of the halving rows, in the report's controller order."""
+    out: dict[str, tuple[int, int]] = {}
+    for pol in POLICY_LABEL:
+        mine = [r for r in rows if r["policy"] == pol]
+        if mine:
+            out[pol] = (sum(r["within"] for r in mine), len(mine))
+    return out
 
 
 def delta_branch_time_s(a: dict | None, b: dict | None, factor: float = 2.0) -> float | None:
@@ -117,6 +127,7 @@ def halving_check(results: list[dict]) -> dict[str, Any]:
         "n_flights": len(rows),
         "n_within": sum(x["within"] for x in rows),
         "all_within": all(x["within"] for x in rows),
+        "by_controller": _per_controller(rows),
         "worst": worst,
         "rows": rows,
     }
@@ -246,8 +257,8 @@ def _claims(repro, idx: dict, halving: dict) -> list[dict[str, Any]]:
     claims.append({
         "claim": "halving the control interval changes no E_max by more than 2 %",
         "paper": "(our check of the numerics, not a claim of the paper)",
-        "ours": f"{halving['n_within']} of {halving['n_flights']} flights within 2 % (or 1 ft)"
-        + _outside_by_kind(halving["rows"])
+        "ours": f"{halving['n_within']} of {halving['n_flights']} flights within 2 % (or 1 ft): "
+        + ", ".join(f"{POLICY_LABEL[p]} {a} of {n}" for p, (a, n) in halving["by_controller"].items())
         + ("" if halving["all_within"] or not halving["worst"] else
            f"; worst: {halving['worst']['section']} {halving['worst']['case']} {halving['worst']['policy']} "
            f"{halving['worst']['E_max_ft']:.4g} -> {halving['worst']['E_max_half_dt_ft']:.4g} ft "
@@ -256,15 +267,6 @@ def _claims(repro, idx: dict, halving: dict) -> list[dict[str, Any]]:
         "criterion": "|dE_max| <= 2 % of E_max or <= 1 ft",
     })  # fmt: skip
     return claims
-
-
-def _outside_by_kind(rows: list[dict]) -> str:
-    """``" (outside: 5 near-zero error, 7 II re-optimises Delta, 7 other)"`` for the claim row."""
-    outside = [r["kind"] or "other" for r in rows if not r["within"]]
-    if not outside:
-        return ""
-    kinds = sorted(set(outside), key=lambda k: (k == "other", k))
-    return " (outside: " + ", ".join(f"{outside.count(k)} {k}" for k in kinds) + ")"
 
 
 def _qp_summary(results: list[dict]) -> dict[str, Any]:

@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 from cli_run import run_lucontrol
 
+from benchmarks.reproduction import CONTROL_DT_S
 from lucontrol_env.suites import SUITES, monte_carlo, suite
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -34,15 +35,15 @@ def test_reproduce_quick(tmp_path: Path) -> None:
     assert {c["claim"] for c in data["claims"]}
     assert (tmp_path / "REPRODUCTION.md").read_text().startswith("# Reproduction")
     full = json.loads((tmp_path / "reproduction.json").read_text())
-    assert full["control_dt_s"] == 0.02 and full["halving_check"]["n_flights"] > 0
+    assert full["control_dt_s"] == CONTROL_DT_S and full["halving_check"]["n_flights"] > 0
     assert any(f.endswith(".png") for f in full["figures"])
 
 
-@pytest.mark.parametrize("value", ["0", "-0.02", "0.5", "nan"])
+@pytest.mark.parametrize("value", ["0", "-0.02", "0.0005", "0.5", "nan"])
 def test_reproduce_rejects_a_bad_control_interval(tmp_path: Path, value: str) -> None:
     p = run_lucontrol("reproduce", "--quick", "--out", str(tmp_path), f"--control-dt-s={value}")
     assert p.returncode == 2
-    assert "control_dt_s must be in [0.002, 0.1] s" in p.stderr
+    assert "control_dt_s must be in [0.001, 0.1] s" in p.stderr
     assert not any(tmp_path.iterdir())
 
 

@@ -37,12 +37,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--quick", action="store_true", help="a small subset (smoke run)")
     p.add_argument("--workers", type=int, default=None, help="processes (default: up to 2 cores)")
+    from benchmarks.reproduction import CONTROL_DT_S, MIN_CONTROL_DT_S
+
     p.add_argument(
         "--control-dt-s",
         type=float,
-        default=0.02,
-        help="control interval of the main runs, s, in [0.002, 0.1] (default 0.02, the envs' "
-        "and the climb reference's); every flight is repeated at half of it",
+        default=CONTROL_DT_S,
+        help=f"control interval of the main runs, s, in [{MIN_CONTROL_DT_S:g}, 0.1] (default "
+        f"{CONTROL_DT_S:g}, 800 Hz; the envs' default is 0.02); every flight is repeated at half "
+        "of it",
     )
     p.add_argument("--json", action="store_true", help="print the JSON summary (no progress bar)")
     p.set_defaults(func=_reproduce)
