@@ -35,7 +35,8 @@ from lucontrol_env.suites import SUITES, TABLE1_CONTROLLER_II, Case
 
 PAPER_NUMBERS_FILE = Path(__file__).resolve().parent / "paper_numbers.json"
 #: Control interval of the reproduction (800 Hz): the paper's laws are continuous-time, and at this
-#: interval halving it moves no E_max of controllers I and III by more than 2 % (0.02 s does).
+#: interval halving it moves no E_max of controllers I and III by more than 2 % (at 0.02 s, some
+#: move by more).
 CONTROL_DT_S = 0.00125
 #: Shortest control interval ``run_reproduction`` accepts (its check then flies half of it).
 MIN_CONTROL_DT_S = 0.001

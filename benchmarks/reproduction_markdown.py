@@ -4,7 +4,13 @@ from __future__ import annotations
 
 from typing import Any
 
-from benchmarks.reproduction_report import NEAR_ZERO_FT, POLICY_LABEL, _fmt, _paper
+from benchmarks.reproduction_report import (
+    NEAR_ZERO_FT,
+    POLICY_LABEL,
+    _fmt,
+    _paper,
+    per_controller_text,
+)
 
 _HOLDS = {True: "**holds**", False: "**does not hold**", None: "not evaluated"}
 
@@ -115,12 +121,7 @@ def render_markdown(repro, idx: dict, data: dict[str, Any]) -> str:
            f"{100 * h['tolerance']:g} % (or {h['absolute_floor_ft']:g} ft) when the control interval "
            f"is halved to {repro.control_dt_s / 2:g} s.", ""]  # fmt: skip
     bad = [r for r in h["rows"] if not r["within"]]
-    md += [
-        "Per controller: "
-        + ", ".join(f"{POLICY_LABEL[p]} {a} of {n}" for p, (a, n) in h["by_controller"].items())
-        + ".",
-        "",
-    ]
+    md += [f"Per controller: {per_controller_text(h['by_controller'])}.", ""]
     if bad:
         md += [_table(["section", "case", "controller", "E_max ft", "E_max at dt/2 ft", "change",
                        "kind", "Delta histories part at"],

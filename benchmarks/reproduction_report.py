@@ -83,6 +83,11 @@ def _per_controller(rows: list[dict]) -> dict[str, tuple[int, int]]:
     return out
 
 
+def per_controller_text(by_controller: dict[str, tuple[int, int]]) -> str:
+    """``"I 18 of 18, II 10 of 18, ..."`` from :func:`_per_controller`'s counts."""
+    return ", ".join(f"{POLICY_LABEL[p]} {a} of {n}" for p, (a, n) in by_controller.items())
+
+
 def delta_branch_time_s(a: dict | None, b: dict | None, factor: float = 2.0) -> float | None:
     """First time (s) at which two flights' Delta histories (kept every ``DELTA_TRACE_S``) differ
     by more than ``factor``; ``None`` if they never do or either has none."""
@@ -258,7 +263,7 @@ def _claims(repro, idx: dict, halving: dict) -> list[dict[str, Any]]:
         "claim": "halving the control interval changes no E_max by more than 2 %",
         "paper": "(our check of the numerics, not a claim of the paper)",
         "ours": f"{halving['n_within']} of {halving['n_flights']} flights within 2 % (or 1 ft): "
-        + ", ".join(f"{POLICY_LABEL[p]} {a} of {n}" for p, (a, n) in halving["by_controller"].items())
+        + per_controller_text(halving["by_controller"])
         + ("" if halving["all_within"] or not halving["worst"] else
            f"; worst: {halving['worst']['section']} {halving['worst']['case']} {halving['worst']['policy']} "
            f"{halving['worst']['E_max_ft']:.4g} -> {halving['worst']['E_max_half_dt_ft']:.4g} ft "

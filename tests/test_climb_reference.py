@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import gymnasium as gym
 import numpy as np
 import pytest
+from cli_run import run_lucontrol
 
 import lucontrol_env  # noqa: F401
 from lucontrol_env.airframe import load_airframe
@@ -70,21 +69,7 @@ def test_manifest_records_provenance(reference):
 
 
 def test_open_loop_replay_tracks_from_zero_perturbation():
-    p = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "lucontrol_env.cli",
-            "fly",
-            "LuClimb-v0",
-            "--policy",
-            "open-loop",
-            "--json",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+    p = run_lucontrol("fly", "LuClimb-v0", "--policy", "open-loop", "--json")
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout)
     assert out["finished"] and out["E_max_ft"] < 50.0
@@ -105,21 +90,7 @@ def test_climb_env_options_apply(kwargs):
 @pytest.mark.slow
 def test_regeneration_matches_the_shipped_final_time(tmp_path, reference):
     out = tmp_path / "climb.npz"
-    p = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "lucontrol_env.cli",
-            "trajopt",
-            "--quiet",
-            "--out",
-            str(out),
-            "--json",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=900,
-    )
+    p = run_lucontrol("trajopt", "--quiet", "--out", str(out), "--json", timeout=900)
     assert p.returncode == 0, p.stderr
     summary = json.loads(p.stdout)
     assert summary["final_time_s"] == pytest.approx(reference.duration_s, abs=0.05)

@@ -189,7 +189,10 @@ def test_qp_never_worse_than_limiting_in_j() -> None:
 
 
 def _tie_broken(w: np.ndarray, pol, d: float) -> float:
-    return lu_law.tie_broken_cost(w, d, pol.weights, LOWER, UPPER, 0, 1e-9, 1e-10)
+    p = pol.params
+    return lu_law.tie_broken_cost(
+        w, d, pol.weights, LOWER, UPPER, 0, p[lu_law.P_REG], p[lu_law.P_TIE]
+    )
 
 
 def test_controller_ii_delta_in_bounds_and_not_worse_than_fixed() -> None:
@@ -222,8 +225,8 @@ def _climb_observations(n: int) -> list[np.ndarray]:
 
 
 def test_controller_ii_delta_is_the_global_minimiser() -> None:
-    """The chosen Delta minimises J_k + eps D over the whole interval (a 3,000-point log grid),
-    not only locally."""
+    """The chosen Delta minimises J_k + eps ln^2(D / 1 s) over the whole interval (a 3,000-point
+    log grid), not only locally."""
     env = gym.make("LuClimb-v0")
     pol = make_controller("lu2", "LuClimb-v0", env)
     w = new_work()

@@ -31,14 +31,14 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``reproduce``."""
+    from benchmarks.reproduction import CONTROL_DT_S, MIN_CONTROL_DT_S
+
     p = sub.add_parser("reproduce", help="run the paper's experiments and write a report")
     p.add_argument(
         "--out", default="reproduction", help="output directory (default ./reproduction)"
     )
     p.add_argument("--quick", action="store_true", help="a small subset (smoke run)")
     p.add_argument("--workers", type=int, default=None, help="processes (default: up to 2 cores)")
-    from benchmarks.reproduction import CONTROL_DT_S, MIN_CONTROL_DT_S
-
     p.add_argument(
         "--control-dt-s",
         type=float,
