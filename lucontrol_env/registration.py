@@ -31,4 +31,7 @@ def register_envs() -> None:
             entry_point=f"lucontrol_env.envs:{entry}",
             kwargs=kwargs,
             vector_entry_point=f"lucontrol_env.vector:{vector}",
+            # Gymnasium's passive checker keeps no data of a first reset that raised and then
+            # fails every step with a TypeError; the envs pass gymnasium's check_env instead.
+            disable_env_checker=True,
         )

@@ -244,7 +244,7 @@ class LuVectorEnv(VectorEnv):
                 f"actions must have shape ({self.num_envs}, 2) (stabilator, throttle in [-1, 1] "
                 f"per environment); got {a.shape}"
             )
-        if a.dtype.char not in "fd":
+        if a.dtype.char not in "fd" or not a.dtype.isnative:  # e.g. big-endian ">f8"
             a = a.astype(np.float64)
         if self._pending and not np.isfinite(a).all():  # before the autoresets change anything
             _raise_bad_actions(a)

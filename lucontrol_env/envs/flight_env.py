@@ -243,17 +243,17 @@ class LuFlightEnv(gym.Env):
             wind = make_wind(options["wind"])
         if "aero_scale" in options:
             scale = parse_aero_scale(options["aero_scale"])
-        self._episode_perturbation, self._episode_wind, self._episode_scale = pert, wind, scale
-
         x = self.reference.initial_state + pert.offset_vector()
         w0, _ = wind.at(x[IH])
         x[IV] -= w0
         status = flight_status(self.airframe.arrays, x)
         if status != STATUS_OK:
+            # Nothing has changed yet: a flight in progress goes on as before.
             raise ValueError(
                 f"the perturbed initial state is not flyable ({STATUS_REASONS[status]}); "
                 f"perturbation {pert.as_dict()}"
             )
+        self._episode_perturbation, self._episode_wind, self._episode_scale = pert, wind, scale
         self._x[:] = x
         u0 = np.clip(self.reference.initial_control, self._lower, self._upper)
         self._actuator[:] = u0
@@ -286,9 +286,13 @@ class LuFlightEnv(gym.Env):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Fly one control interval. Raises ValueError on a NaN/inf or wrongly shaped action."""
         if self._done:
+            if self._steps == 0:
+                raise RuntimeError("no flight in progress: call reset() (successfully) first")
             raise RuntimeError("the episode has ended: call reset() before step()")
         a = action
-        if not (type(a) is np.ndarray and a.shape == (2,) and a.dtype.char in "fd"):
+        if not (
+            type(a) is np.ndarray and a.shape == (2,) and a.dtype.char in "fd" and a.dtype.isnative
+        ):
             a = _as_action(action)
         status = single_env_step(self._table.table, self._buf, self._obs, a)
         if status == STATUS_BAD_ACTION:
