@@ -15,9 +15,7 @@ When no trim exists within the limits the limit that prevents it is named: ``"th
 ``"stabilator_max"`` (moment cannot be balanced), ``"alpha_attached"`` (the lift peak of the
 tables at that Mach is below the weight).
 
-The envelope scans Mach at each altitude: the maximum level Mach is the highest feasible Mach (in
-full afterburner, the throttle binds beyond it) and the absolute ceiling the highest altitude with
-any feasible level trim. Linearisation takes central differences of the runtime dynamics
+The level-flight envelope built on it is in :mod:`lucontrol_env.envelope`. Linearisation takes central differences of the runtime dynamics
 (:func:`lucontrol_env.dynamics.state_derivative`).
 """
 
@@ -88,30 +86,6 @@ class TrimResult:
     def control(self) -> np.ndarray:
         """Control ``(stabilator_rad, throttle_deg)`` at the trim point."""
         return np.array([self.stabilator_deg * _DEG, self.throttle_deg])
-
-
-@dataclass(frozen=True)
-class EnvelopeResult:
-    """Level-flight envelope.
-
-    Attributes:
-        altitudes_ft: Altitudes scanned.
-        max_mach: Maximum level Mach in full afterburner per altitude (NaN: no level flight).
-        min_mach: Minimum level Mach per altitude (NaN: no level flight).
-        absolute_ceiling_ft: Highest altitude with a feasible level trim.
-        max_level_mach: Largest of ``max_mach``.
-        max_level_mach_altitude_ft: Altitude where it is reached.
-        mach_table_limit: Highest Mach of the aero tables; a ``max_mach`` equal to it is limited by
-            the table's edge, not by thrust.
-    """
-
-    altitudes_ft: np.ndarray
-    max_mach: np.ndarray
-    min_mach: np.ndarray
-    absolute_ceiling_ft: float
-    max_level_mach: float
-    max_level_mach_altitude_ft: float
-    mach_table_limit: float
 
 
 @dataclass(frozen=True)
@@ -230,7 +204,9 @@ def _lift_balance(airframe: Airframe, alpha_rad: float, mach: float, qbar_s_lbf:
     return (qbar_s_lbf * (cl + cd * np.tan(alpha_rad)) - airframe.weight_lbf) / airframe.weight_lbf
 
 
-def solve_trim(airframe: Airframe, altitude_ft: float, mach: float) -> TrimResult:
+def solve_trim(
+    airframe: Airframe, altitude_ft: float, mach: float, throttle_max_deg: float | None = None
+) -> TrimResult:
     """Level-flight trim (gamma = 0, q = 0, V_dot = alpha_dot = q_dot = 0).
 
     With thrust along the body x-axis, ``V_dot = 0`` gives ``T = D / cos(alpha)`` and then
@@ -244,6 +220,8 @@ def solve_trim(airframe: Airframe, altitude_ft: float, mach: float) -> TrimResul
         airframe: The airframe (tables and limits).
         altitude_ft: Altitude, ft.
         mach: Mach number.
+        throttle_max_deg: Highest power-lever angle allowed (default the airframe's full
+            afterburner; ``airframe.throttle_military_deg`` for military power).
 
     Returns:
         The trim point. When no level flight is possible within the limits, ``feasible`` is False,
@@ -280,7 +258,9 @@ def solve_trim(airframe: Airframe, altitude_ft: float, mach: float) -> TrimResul
         binding = stab_limit
     cd = aero_coefficients(airframe.arrays, alpha, mach, delta)[1]
     thrust_needed = qbar_s * cd / np.cos(alpha)
-    throttle, throttle_limit = _throttle_for(airframe, thrust_needed, altitude_ft, mach)
+    throttle, throttle_limit = _throttle_for(
+        airframe, thrust_needed, altitude_ft, mach, throttle_max_deg
+    )
     if binding is None:
         binding = throttle_limit
     thrust = float(thrust_lbf(airframe.arrays, throttle, altitude_ft, mach))
@@ -316,11 +296,16 @@ def solve_trim(airframe: Airframe, altitude_ft: float, mach: float) -> TrimResul
 
 
 def _throttle_for(
-    airframe: Airframe, thrust_needed_lbf: float, altitude_ft: float, mach: float
+    airframe: Airframe,
+    thrust_needed_lbf: float,
+    altitude_ft: float,
+    mach: float,
+    throttle_max_deg: float | None = None,
 ) -> tuple[float, str | None]:
     """Power-lever angle giving ``thrust_needed_lbf`` (thrust rises monotonically with it)."""
     m = airframe.arrays
-    lo, hi = airframe.throttle_min_deg, airframe.throttle_max_deg
+    lo = airframe.throttle_min_deg
+    hi = airframe.throttle_max_deg if throttle_max_deg is None else throttle_max_deg
     t_lo, t_hi = thrust_lbf(m, lo, altitude_ft, mach), thrust_lbf(m, hi, altitude_ft, mach)
     if thrust_needed_lbf > t_hi:
         return hi, "throttle_max"
@@ -337,7 +322,7 @@ def _throttle_for(
 def _explain(binding: str | None, thrust_needed_lbf: float, thrust_lbf_: float) -> str:
     texts = {
         "throttle_max": (
-            f"drag needs {thrust_needed_lbf:,.0f} lbf, full afterburner gives {thrust_lbf_:,.0f} lbf"
+            f"drag needs {thrust_needed_lbf:,.0f} lbf, the throttle limit gives {thrust_lbf_:,.0f} lbf"
         ),
         "throttle_min": (
             f"idle thrust {thrust_lbf_:,.0f} lbf exceeds the {thrust_needed_lbf:,.0f} lbf drag"
@@ -348,92 +333,6 @@ def _explain(binding: str | None, thrust_needed_lbf: float, thrust_lbf_: float) 
         "alpha_min": "lift exceeds the weight even at the lowest angle of attack",
     }
     return texts.get(binding or "", "the solver found no consistent trim")
-
-
-def solve_envelope(
-    airframe: Airframe,
-    altitudes_ft: np.ndarray | None = None,
-    mach_step: float = 0.02,
-    refine_ceiling: bool = True,
-) -> EnvelopeResult:
-    """Level-flight envelope: maximum (full afterburner) and minimum level Mach per altitude.
-
-    At each altitude Mach is scanned from 0.1 to the top of the aero tables in ``mach_step``
-    steps; the boundaries are then refined by bisection on trim feasibility. The absolute ceiling
-    is the highest altitude with any feasible level trim, refined by bisection (100 ft) above the
-    highest scanned altitude that still has one.
-
-    Args:
-        airframe: The airframe.
-        altitudes_ft: Altitudes to scan, ft (default 0 to 80,000 ft every 2,500 ft).
-        mach_step: Mach scan step.
-        refine_ceiling: Bisect the ceiling between scanned altitudes.
-
-    Returns:
-        The envelope.
-    """
-    if altitudes_ft is None:
-        altitudes_ft = np.arange(0.0, 80_001.0, 2_500.0)
-    altitudes_ft = np.asarray(altitudes_ft, dtype=float)
-    mach_top = float(airframe.arrays.mach[-1])
-    machs = np.arange(0.1, mach_top + 1e-9, mach_step)
-    max_mach = np.full(altitudes_ft.shape, np.nan)
-    min_mach = np.full(altitudes_ft.shape, np.nan)
-    for i, h in enumerate(altitudes_ft):
-        lo, hi = _mach_band(airframe, h, machs)
-        if lo is not None:
-            min_mach[i], max_mach[i] = lo, hi
-    feasible = np.isfinite(max_mach)
-    ceiling = float(altitudes_ft[feasible].max()) if feasible.any() else float("nan")
-    if refine_ceiling and feasible.any():
-        above = altitudes_ft[altitudes_ft > ceiling]
-        if above.size:
-            a, b = ceiling, float(above.min())
-            while b - a > 100.0:
-                mid = 0.5 * (a + b)
-                if _mach_band(airframe, mid, machs)[0] is not None:
-                    a = mid
-                else:
-                    b = mid
-            ceiling = a
-    if feasible.any():
-        k = int(np.nanargmax(max_mach))
-        vmax, h_vmax = float(max_mach[k]), float(altitudes_ft[k])
-    else:
-        vmax, h_vmax = float("nan"), float("nan")
-    return EnvelopeResult(
-        altitudes_ft=altitudes_ft,
-        max_mach=max_mach,
-        min_mach=min_mach,
-        absolute_ceiling_ft=ceiling,
-        max_level_mach=vmax,
-        max_level_mach_altitude_ft=h_vmax,
-        mach_table_limit=mach_top,
-    )
-
-
-def _mach_band(
-    airframe: Airframe, altitude_ft: float, machs: np.ndarray
-) -> tuple[float | None, float | None]:
-    """Lowest and highest feasible level Mach at one altitude (bisection-refined, 1e-3)."""
-    ok = np.array([solve_trim(airframe, altitude_ft, m).feasible for m in machs])
-    if not ok.any():
-        return None, None
-    idx = np.flatnonzero(ok)
-
-    def edge(good: float, bad: float) -> float:
-        while abs(bad - good) > 1e-3:
-            mid = 0.5 * (good + bad)
-            if solve_trim(airframe, altitude_ft, mid).feasible:
-                good = mid
-            else:
-                bad = mid
-        return good
-
-    lo = float(machs[idx[0]]) if idx[0] == 0 else edge(machs[idx[0]], machs[idx[0] - 1])
-    last = idx[-1]
-    hi = float(machs[last]) if last == machs.size - 1 else edge(machs[last], machs[last + 1])
-    return lo, hi
 
 
 def linearise(

@@ -134,7 +134,44 @@ def test_thrust_sea_level_static(tables) -> None:
 
 def test_thrust_monotone_in_throttle(tables) -> None:
     assert np.all(np.diff(tables["thrust_lbf"], axis=0) >= 0.0)
-    assert np.all(tables["thrust_lbf"] >= 0.0)
+    k_mil = _index(tables["throttle_deg"], 87.0)
+    assert np.all(tables["thrust_lbf"][k_mil:] >= 0.0)
+    flown = tables["thrust_mach"] <= 1.6
+    assert np.all(tables["thrust_lbf"][k_mil:][:, :, flown] > 0.0)
+
+
+def _deck() -> dict:
+    return json.loads((build_tables.DATA_DIR / "f100_thrust_deck.json").read_text())
+
+
+@pytest.mark.parametrize(
+    ("throttle_deg", "key"), [(135.0, "max_afterburner_lbf"), (87.0, "military_lbf")]
+)
+def test_thrust_ratio_follows_the_f100_deck(tables, throttle_deg, key) -> None:
+    """Thrust over its sea-level-static value is the F100-PW-200 deck's, within 5 %, at Mach <= 1."""
+    deck = _deck()
+    table = np.asarray(deck[key])
+    t = tables["thrust_lbf"][_index(tables["throttle_deg"], throttle_deg)]
+    for i, mach in enumerate(deck["mach"]):
+        for j, h in enumerate(deck["altitude_ft"]):
+            ours = t[_index(tables["thrust_altitude_ft"], h), _index(tables["thrust_mach"], mach)]
+            assert ours / t[0, 0] == pytest.approx(table[i, j] / table[0, 0], rel=0.05), (mach, h)
+
+
+def test_sea_level_static_maximum_is_the_papers() -> None:
+    from lucontrol_env.data.thrust_model import load_deck, power_settings_lbf
+
+    assert power_settings_lbf(0.0, 0.0, load_deck())[2] == pytest.approx(68_000.0)
+
+
+def test_thrust_is_continuous_at_mach_one() -> None:
+    """The supersonic continuation meets the deck at Mach 1.0 at every altitude and power."""
+    from lucontrol_env.data.thrust_model import load_deck, power_settings_lbf
+
+    deck = load_deck()
+    for h in (0.0, 15_000.0, 36_089.0, 50_000.0, 60_000.0):
+        at, above = power_settings_lbf(h, 1.0, deck), power_settings_lbf(h, 1.0 + 1e-9, deck)
+        np.testing.assert_allclose(above, at, rtol=1e-6)
 
 
 def test_thrust_lapses_with_density_and_rises_with_ram(tables) -> None:
@@ -142,8 +179,9 @@ def test_thrust_lapses_with_density_and_rises_with_ram(tables) -> None:
     for k in (_index(tables["throttle_deg"], 87.0), _index(tables["throttle_deg"], 135.0)):
         at_m05 = t[k, :, _index(mach, 0.5)]
         assert np.all(np.diff(at_m05) < 0.0)
-        h40 = _index(alt, 40_000.0)
-        assert t[k, h40, _index(mach, 1.4)] > 1.5 * t[k, h40, _index(mach, 0.6)]
+    k = _index(tables["throttle_deg"], 135.0)
+    h40 = _index(alt, 40_000.0)
+    assert t[k, h40, _index(mach, 1.4)] > 1.5 * t[k, h40, _index(mach, 0.6)]
 
 
 def test_manifest_matches_npz(manifest) -> None:

@@ -28,16 +28,68 @@ def _trim(args: argparse.Namespace) -> int:
     return 0 if result.feasible else 1
 
 
-def _envelope(args: argparse.Namespace) -> int:
-    from lucontrol_env.airframe import load_airframe
-    from lucontrol_env.trim import solve_envelope
+def envelope_summary() -> dict:
+    """The envelope in full afterburner and on military power, with the headline figures.
 
-    result = solve_envelope(load_airframe())
+    Returns:
+        ``max_level_mach`` with its altitude, ``absolute_ceiling_ft``, ``military`` (maximum level
+        Mach and its altitude on military power), ``sea_level_max_level_mach``, and both envelopes
+        per altitude.
+    """
+    from lucontrol_env.airframe import load_airframe
+    from lucontrol_env.envelope import solve_envelope
+
+    airframe = load_airframe()
+    full = solve_envelope(airframe)
+    military = solve_envelope(
+        airframe, throttle_max_deg=airframe.throttle_military_deg, refine_ceiling=False
+    )
+    table_edge = full.altitudes_ft[full.max_mach >= full.mach_table_limit - 1e-6]
+    return {
+        "max_level_mach": round(full.max_level_mach, 3),
+        "max_level_mach_altitude_ft": full.max_level_mach_altitude_ft,
+        "altitudes_at_table_edge_ft": [float(h) for h in table_edge],
+        "absolute_ceiling_ft": full.absolute_ceiling_ft,
+        "sea_level_max_level_mach": round(full.sea_level_max_mach, 3),
+        "military": {
+            "throttle_deg": military.throttle_max_deg,
+            "max_level_mach": round(military.max_level_mach, 3),
+            "max_level_mach_altitude_ft": military.max_level_mach_altitude_ft,
+            "sea_level_max_level_mach": round(military.sea_level_max_mach, 3),
+        },
+        "mach_table_limit": full.mach_table_limit,
+        "full_afterburner": to_jsonable(full),
+        "military_power": to_jsonable(military),
+    }
+
+
+def _envelope(args: argparse.Namespace) -> int:
+    out = envelope_summary()
     if args.json:
-        print_json(result)
-    else:
-        for key, value in to_jsonable(result).items():
-            print(f"{key:>26}: {value}")
+        print_json(out)
+        return 0
+    mil = out["military"]
+    print(
+        f"maximum level Mach    {out['max_level_mach']:.2f} at "
+        f"{out['max_level_mach_altitude_ft']:,.0f} ft (full afterburner)"
+    )
+    print(f"absolute ceiling      {out['absolute_ceiling_ft']:,.0f} ft")
+    print(
+        f"military power        maximum level Mach {mil['max_level_mach']:.2f} at "
+        f"{mil['max_level_mach_altitude_ft']:,.0f} ft"
+    )
+    print(f"sea level             maximum level Mach {out['sea_level_max_level_mach']:.2f}")
+    full = out["full_afterburner"]
+    print("altitude_ft  min_mach  max_mach  max_mach_military")
+    for h, lo, hi, hm in zip(
+        full["altitudes_ft"],
+        full["min_mach"],
+        full["max_mach"],
+        out["military_power"]["max_mach"],
+        strict=True,
+    ):
+        cells = [f"{v:8.2f}" if v is not None and v == v else "       -" for v in (lo, hi, hm)]
+        print(f"{h:11,.0f}  " + "  ".join(cells))
     return 0
 
 

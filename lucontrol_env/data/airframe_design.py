@@ -56,8 +56,8 @@ class Design:
     length_ft: float = 63.8
     wave_drag_ewd: float = 2.0
     mach_drag_divergence: float = 0.92
-    throttle_ratio: float = 1.20
-    idle_fraction_of_military: float = 0.08
+    throttle_ratio: float = 1.29
+    wing_body_damping_fraction: float = 0.10
     high_altitude_loss_start_ft: float = 50_000.0
     high_altitude_thrust_factor_70k: float = 0.567
 
@@ -149,16 +149,17 @@ SOURCES: dict[str, str] = {
         "M_DD about 0.92, M_cr = M_DD - 0.08"
     ),
     "throttle_ratio": (
-        "Mattingly, Heiser & Pratt (2002) Sec. 2.3.2: the throttle ratio TR (theta0 break) is "
-        "a cycle design choice (their Mach 1.5 supercruise example sweeps 1.00-1.08). Chosen "
-        "1.20 by cross-checking Eq. 2.54a against the published J79 afterburning deck (Bryson, "
-        "Desai & Hoffman 1969): at Mach 1.2-1.8 and 30,000-50,000 ft the deck/model thrust "
-        "ratio is 0.92-1.23 with TR = 1.20, against 1.07-1.70 with TR = 1.10; 1.20 also puts "
-        "the theta0 break at Mach 1.7 in the stratosphere, an engine matched for a Mach 2+ dash"
+        "calibrated to published performance: the throttle ratio TR (Mattingly, Heiser & Pratt "
+        "2002, Sec. 2.3.2, the theta0 break of Eq. 2.54a) is an engine-cycle choice not published "
+        "for the F100; it only sets the supersonic Mach shape of maximum thrust above the deck's "
+        "Mach 1.0. TR is the smallest value on a 0.01 grid at which the level-flight envelope "
+        "reaches the paper's (and the F-15A's) maximum speed, Mach 2.5 (the tables' edge): "
+        "1.29 (Mach 2.50 at 40,000 ft; 1.26 gives 2.44, 1.20 gives 2.32; benchmarks/airframe_report.py)"
     ),
-    "idle_fraction_of_military": (
-        "Stevens & Lewis, Aircraft Control and Simulation, F-16 engine table: sea-level-static "
-        "idle 1,060 lbf vs military 12,680 lbf (8.4 %); 8 % of military at every condition"
+    "wing_body_damping_fraction": (
+        "engineering assumption (Nelson Ch. 3; Roskam Part I): the wing-body contributes about "
+        "10 % of the horizontal tail's pitch-rate and downwash-lag damping of a conventional "
+        "aft-tail fighter"
     ),
     "high_altitude_loss_start_ft": (
         "published afterburning-engine deck (J79, Bryson, Desai & Hoffman 1969, F-4 minimum "

@@ -29,14 +29,14 @@ Aerodynamics (per lifting surface, wing-body ``wb`` and horizontal tail ``h``):
 * ``Cm = CN_wb (x_cg - x_cp) - eta_h V_H CN_h`` about the CG (chord units from the MAC leading
   edge); the wing-body aerodynamic centre moves aft supersonically and the centre of pressure
   moves to mid-chord when the flow separates; ``V_H = S_h l_h / (S c)``;
-* ``Cmq = -2.2 eta_h V_H (l_h / c) a_h(M)`` (tail estimate plus 10 % for wing and body).
+* pitch damping ``Cmq + Cm_alpha_dot`` over Mach, lumped in one table: the tail's pitch-rate
+  term ``-2 eta_h V_H (l_h / c) a_h(M)`` and its downwash-lag term, the same times
+  ``d eps / d alpha``, each plus 10 % for wing and body (DATCOM form; :func:`pitch_damping_parts`).
 
-Thrust: two engines, Mattingly, Heiser & Pratt (2002) Eqs. 2.54a/b for a low-bypass mixed-flow
-turbofan: full afterburner ``T/T_SL = delta0 [1 - 3.5 max(0, theta0 - TR) / theta0]``, military
-``0.6 delta0 [1 - 3.8 max(0, theta0 - TR) / theta0]`` (capped at the maximum), both times a
-low-pressure loss factor above 50,000 ft taken from a published J79 deck; idle a fixed fraction of
-military; linear in power-lever angle idle -> military (20 -> 87 deg) and military -> maximum
-(87 -> 135 deg).
+Thrust: two engines, the published F100-PW-200 installed-thrust deck scaled to the paper's
+2 x 34,000 lbf, continued above Mach 1.0 by Mattingly's lapse shape and above 50,000 ft by the J79
+deck's low-pressure loss (:mod:`lucontrol_env.data.thrust_model`); linear in power-lever angle
+idle -> military (20 -> 87 deg) and military -> maximum (87 -> 135 deg).
 """
 
 from __future__ import annotations
@@ -51,8 +51,8 @@ from typing import Any
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
-from lucontrol_env.atmosphere import pressure_psf, temperature_r
 from lucontrol_env.data.airframe_design import DESIGN, REFERENCES, SOURCES, Design
+from lucontrol_env.data.thrust_model import thrust_table
 
 DATA_DIR = Path(__file__).resolve().parent
 TABLES_NAME = "airframe_tables.npz"
@@ -206,6 +206,35 @@ def centre_of_gravity_mac(d: Design = DESIGN) -> float:
     return float(x_np - d.static_margin_subsonic)
 
 
+def downwash_gradient(a_wb_per_rad: np.ndarray, aspect: float) -> np.ndarray:
+    """``d eps / d alpha = 2 a_wb / (pi A)``: the lifting-line downwash of the tables' tail angle."""
+    return 2.0 * a_wb_per_rad / (np.pi * aspect)
+
+
+def pitch_damping_parts(p: dict[str, Any], d: Design) -> dict[str, np.ndarray]:
+    """Pitch-rate and downwash-lag damping over Mach, per rad of ``q c / (2 V)`` (DATCOM form).
+
+    Horizontal tail (DATCOM Sec. 7.4 / Nelson Ch. 3, Roskam Part VI):
+    ``Cmq_h = -2 eta V_H (l_h / c) a_h`` and ``Cm_alpha_dot_h = Cmq_h (d eps / d alpha)``: the
+    tail sees the downwash the wing shed ``l_h / V`` earlier. The wing-body parts of both are taken
+    as 10 % of the tail's (``wing_body_damping_fraction``). The tables lump the two,
+    ``Cmq + Cm_alpha_dot``, into the single damping table the paper's Eq. 18 multiplies by
+    ``q c / (2 V)``: exact for the short-period mode when ``alpha_dot ~ q`` (level flight, small
+    flight-path rate), the usual lumping of tabular models.
+    """
+    cmq_tail = -2.0 * d.tail_efficiency * p["tail_volume"] * d.tail_arm_ft / d.mac_ft * p["a_h"]
+    factor = 1.0 + d.wing_body_damping_fraction
+    cmq = factor * cmq_tail
+    cm_alpha_dot = factor * cmq_tail * downwash_gradient(p["a_wb"], p["aspect"])
+    return {"cmq_per_rad": cmq, "cm_alpha_dot_per_rad": cm_alpha_dot}
+
+
+def pitch_damping_per_rad(p: dict[str, Any], d: Design) -> np.ndarray:
+    """The damping table: ``Cmq + Cm_alpha_dot`` over Mach (:func:`pitch_damping_parts`)."""
+    parts = pitch_damping_parts(p, d)
+    return parts["cmq_per_rad"] + parts["cm_alpha_dot_per_rad"]
+
+
 def aero_tables(d: Design) -> dict[str, Any]:
     """``cl, cd, cm`` over (alpha, Mach, stabilator) and ``cmq_per_rad`` over Mach."""
     alpha = ALPHA_DEG[:, None, None] * _DEG
@@ -217,7 +246,7 @@ def aero_tables(d: Design) -> dict[str, Any]:
         alpha, a_wb, k_wb, d.wing_alpha_stall_deg, d.wing_stall_width_deg, d.flat_plate_cd90
     )
     cn_wb = cn_wb + cd0 * np.sin(alpha)
-    downwash = 2.0 * cl_wb / (np.pi * p["aspect"])
+    downwash = downwash_gradient(cl_wb, p["aspect"])
     alpha_h = alpha - downwash + delta
     cl_h, cd_h, cn_h, _ = surface_coefficients(
         alpha_h, a_h, 1.0 / a_h, d.tail_alpha_stall_deg, d.wing_stall_width_deg, d.tail_cd90
@@ -227,56 +256,13 @@ def aero_tables(d: Design) -> dict[str, Any]:
     x_cg = centre_of_gravity_mac(d)
     cm = d.cm0 + cn_wb * (x_cg - x_cp) - d.tail_efficiency * p["tail_volume"] * cn_h
     shape = (ALPHA_DEG.size, MACH.size, STABILATOR_DEG.size)
-    cmq = -2.2 * d.tail_efficiency * p["tail_volume"] * d.tail_arm_ft / d.mac_ft * p["a_h"]
+    cmq = pitch_damping_per_rad(p, d)
     return {
         "cl": np.broadcast_to(cl_wb + tail_ratio * cl_h, shape).copy(),
         "cd": np.broadcast_to(cd0 + cd_wb + tail_ratio * cd_h, shape).copy(),
         "cm": np.broadcast_to(cm, shape).copy(),
         "cmq_per_rad": cmq,
     }
-
-
-def thrust_lapse(altitude_ft: float, mach: float, afterburner: bool, d: Design = DESIGN) -> float:
-    """Mattingly Eq. 2.54a (max) / 2.54b (military) thrust over the sea-level-static maximum.
-
-    Times :func:`high_altitude_factor`. ``theta0 = theta (1 + 0.2 M^2)``,
-    ``delta0 = delta (1 + 0.2 M^2)^3.5`` (total temperature and pressure ratios).
-    """
-    theta = temperature_r(altitude_ft) / temperature_r(0.0)
-    delta = pressure_psf(altitude_ft) / pressure_psf(0.0)
-    ram = 1.0 + 0.2 * mach**2
-    theta0, delta0 = theta * ram, delta * ram**3.5
-    excess = max(0.0, theta0 - d.throttle_ratio) / theta0
-    lapse = delta0 * (1.0 - 3.5 * excess) if afterburner else 0.6 * delta0 * (1.0 - 3.8 * excess)
-    return max(0.0, lapse) * high_altitude_factor(altitude_ft, d)
-
-
-def high_altitude_factor(altitude_ft: float, d: Design = DESIGN) -> float:
-    """Low-pressure thrust loss: 1 up to 50,000 ft, linear to the 70,000-ft factor, held above."""
-    s = np.clip(
-        (altitude_ft - d.high_altitude_loss_start_ft) / (70_000.0 - d.high_altitude_loss_start_ft),
-        0.0,
-        1.0,
-    )
-    return float(1.0 - s * (1.0 - d.high_altitude_thrust_factor_70k))
-
-
-def thrust_table(d: Design) -> np.ndarray:
-    """Total thrust (lbf) over (throttle, altitude, Mach), linear in power-lever angle."""
-    out = np.empty((THROTTLE_DEG.size, THRUST_ALTITUDE_FT.size, THRUST_MACH.size))
-    for j, h in enumerate(THRUST_ALTITUDE_FT):
-        for k, m in enumerate(THRUST_MACH):
-            t_max = d.thrust_sls_max_lbf * thrust_lapse(h, m, True, d)
-            t_mil = min(d.thrust_sls_max_lbf * thrust_lapse(h, m, False, d), t_max)
-            t_idle = d.idle_fraction_of_military * t_mil
-            dry = np.interp(
-                THROTTLE_DEG, [d.throttle_min_deg, d.throttle_military_deg], [t_idle, t_mil]
-            )
-            wet = np.interp(
-                THROTTLE_DEG, [d.throttle_military_deg, d.throttle_max_deg], [t_mil, t_max]
-            )
-            out[:, j, k] = np.where(THROTTLE_DEG <= d.throttle_military_deg, dry, wet)
-    return out
 
 
 def build_arrays(d: Design = DESIGN) -> dict[str, np.ndarray]:
@@ -294,7 +280,7 @@ def build_arrays(d: Design = DESIGN) -> dict[str, np.ndarray]:
         "throttle_deg": THROTTLE_DEG,
         "thrust_altitude_ft": THRUST_ALTITUDE_FT,
         "thrust_mach": THRUST_MACH,
-        "thrust_lbf": thrust_table(d),
+        "thrust_lbf": thrust_table(THROTTLE_DEG, THRUST_ALTITUDE_FT, THRUST_MACH, d),
     }
 
 
@@ -331,19 +317,25 @@ def table_meta(d: Design) -> dict[str, tuple[list[str], str, str]]:
         "cmq_per_rad": (
             ["cmq_mach"],
             "per rad of q c / (2 V)",
-            "Cmq = -2.2 eta V_H (l_h / c) a_h(M): horizontal-tail estimate increased 10 % for "
-            "wing and body (Nelson, Flight Stability and Automatic Control; Roskam, Airplane "
-            "Flight Dynamics)",
+            "Cmq + Cm_alpha_dot lumped (the short-period damping with alpha_dot ~ q): tail "
+            "pitch-rate term -2 eta V_H (l_h / c) a_h(M) plus its downwash-lag term times "
+            "d eps / d alpha = 2 a_wb(M) / (pi A), each increased "
+            f"{d.wing_body_damping_fraction:.0%} for wing and body (DATCOM Sec. 7.4; Nelson, "
+            "Flight Stability and Automatic Control; Roskam, Airplane Flight Dynamics)",
         ),
         "thrust_lbf": (
             ["throttle_deg", "thrust_altitude_ft", "thrust_mach"],
             "lbf, total of two engines, along the body x-axis through the CG",
-            "Mattingly, Heiser & Pratt, Aircraft Engine Design 2nd ed. (2002) Eqs. 2.54a/b, "
-            f"low-bypass mixed-flow turbofan, TR = {d.throttle_ratio:g}, sea-level-static "
-            f"maximum {d.thrust_sls_max_lbf:,.0f} lbf (military capped at maximum); times a "
-            "low-pressure loss above 50,000 ft from the J79 deck (factor "
-            f"{d.high_altitude_thrust_factor_70k:g} at 70,000 ft); idle "
-            f"{d.idle_fraction_of_military:.0%} of military; linear in power-lever angle "
+            "F100-PW-200 installed-thrust deck (Stevens & Lewis, from NASA TP-1538; "
+            "data/f100_thrust_deck.json) scaled by "
+            f"{d.thrust_sls_max_lbf:,.0f} / (2 x 20,000) for idle, military and maximum at Mach "
+            "0-1.0 and 0-50,000 ft (T/delta linear in altitude, T linear in Mach between its "
+            "points); above Mach 1.0 maximum and military follow the Mach shape of Mattingly, "
+            f"Heiser & Pratt (2002) Eqs. 2.54a/b with TR = {d.throttle_ratio:g}, normalised to "
+            "the deck at Mach 1.0, idle holds its Mach-1.0 value; above 50,000 ft T/delta holds "
+            "its 50,000-ft value times the J79 deck's low-pressure loss (factor "
+            f"{d.high_altitude_thrust_factor_70k:g} at 70,000 ft); military capped at maximum, "
+            "idle at military; linear in power-lever angle "
             f"{d.throttle_min_deg:g}-{d.throttle_military_deg:g} deg (dry) and "
             f"{d.throttle_military_deg:g}-{d.throttle_max_deg:g} deg (afterburner), as the "
             "Stevens & Lewis F-16 engine model",
@@ -363,8 +355,8 @@ GRIDS = {
 EDGE_BEHAVIOUR = (
     "Linear interpolation; beyond each axis the edge value is held (no extrapolation): alpha "
     "-30..90 deg, Mach 0..2.5, stabilator -25..15 deg, throttle 20..135 deg, altitude 0..80,000 "
-    "ft. Thrust is zero where the Mattingly lapse goes negative (total temperature far above "
-    "the throttle ratio, Mach 2.4+ in the stratosphere). Stall angles do not vary with Mach; "
+    "ft. Idle thrust is negative where the deck's ram drag exceeds the idle gross thrust (low "
+    "altitude, high subsonic Mach). Stall angles do not vary with Mach; "
     "the tail lift vector is not rotated by the downwash; thrust has no moment about the CG."
 )
 
