@@ -11,8 +11,8 @@ import pytest
 
 from lucontrol_env.airframe import load_airframe
 from lucontrol_env.dynamics import state_derivative_nominal
-from lucontrol_env.state import IALPHA, IH, IQ, ITHETA, IV
 from lucontrol_env.envelope import EnvelopeResult, solve_envelope
+from lucontrol_env.state import IALPHA, IH, IQ, ITHETA, IV
 from lucontrol_env.trim import linearise, short_period, solve_trim
 
 
