@@ -78,6 +78,39 @@ def climb_summary(reference: Any, airframe: Any, throttle_bound_deg: float) -> d
     }
 
 
+def energy_state_check(reference: Any, airframe: Any, throttle_deg: float) -> dict[str, Any]:
+    """The energy-state (Rutowski) time between the climb's first and last energy heights.
+
+    The optimal climb flies the same tables at the same throttle bound, so it may not be faster
+    than this estimate (:mod:`lucontrol_env.energy_state`).
+    """
+    from lucontrol_env.energy_state import energy_climb_estimate, energy_height_ft
+    from lucontrol_env.state import IH, IV
+
+    x = reference.state
+    e0 = float(energy_height_ft(x[0, IH], x[0, IV]))
+    ef = float(energy_height_ft(x[-1, IH], x[-1, IV]))
+    est = energy_climb_estimate(airframe, e0, ef, throttle_deg)
+    return {
+        "time_s": round(est.time_s, 2),
+        "initial_energy_ft": round(e0, 1),
+        "final_energy_ft": round(ef, 1),
+        "throttle_deg": throttle_deg,
+        "climb_not_faster": bool(reference.duration_s >= est.time_s),
+        "climb_over_estimate": round(reference.duration_s / est.time_s, 3),
+        "max_ps_path": [
+            {
+                "energy_ft": round(float(e)),
+                "altitude_ft": round(float(h)),
+                "mach": round(float(m), 2),
+            }
+            for e, h, m in zip(
+                est.energy_ft[::50], est.altitude_ft[::50], est.mach[::50], strict=True
+            )
+        ],
+    }
+
+
 def plot_climb(reference: Any, path: str) -> None:
     """Altitude against Mach, and the control histories."""
     from baselines.plotting import _pyplot
@@ -173,11 +206,13 @@ def _trajopt(args: argparse.Namespace) -> int:
                 },
             )
         out_path = args.out or str(CLIMB_FILE)
+        energy = energy_state_check(reference, airframe, args.throttle_max_deg)
         npz, manifest = save_climb_reference(reference, out_path)
         out = {
             "problem": "climb",
             "optimiser_final_time_s": result.final_time_s,
             **climb_summary(reference, airframe, args.throttle_max_deg),
+            "energy_state": energy,
             "optimiser_wall_time_s": result.wall_time_s,
             "wall_time_s": time.perf_counter() - start,
             "reference_file": str(npz),
