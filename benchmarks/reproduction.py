@@ -23,9 +23,8 @@ from __future__ import annotations
 import json
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import dataclass, field, replace
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
@@ -271,22 +270,14 @@ def run_jobs(jobs: list[Job], workers: int, progress: bool = True) -> list[dict[
             results[job.key] = _run_one(job)
             bar.update(1)
     else:
-        env = {"NUMBA_NUM_THREADS": "1"}
-        old = {k: os.environ.get(k) for k in env}
-        os.environ.update(env)
-        try:
-            with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-                futures = {pool.submit(_run_one, job): job for job in jobs}
-                for fut in as_completed(futures):
-                    res = fut.result()
-                    results[res["key"]] = res
-                    bar.update(1)
-        finally:
-            for k, v in old.items():
-                if v is None:
-                    os.environ.pop(k, None)
-                else:
-                    os.environ[k] = v
+        from benchmarks.worker_pool import worker_pool
+
+        with worker_pool(workers, env={"NUMBA_NUM_THREADS": "1"}) as pool:
+            futures = {pool.submit(_run_one, job): job for job in jobs}
+            for fut in as_completed(futures):
+                res = fut.result()
+                results[res["key"]] = res
+                bar.update(1)
     bar.close()
     return [results[j.key] for j in jobs]
 

@@ -54,6 +54,15 @@ def _ok(r: dict | None) -> bool:
     return r is not None and "error" not in r
 
 
+def _flown_by_both(idx: dict, cases: list[str], a: str, b: str) -> list[str]:
+    """The comparison cases both policies ``a`` and ``b`` were flown on (crashes included)."""
+    return [
+        n
+        for n in cases
+        if _ok(idx.get(("comparison", n, a))) and _ok(idx.get(("comparison", n, b)))
+    ]
+
+
 def _ebar(r: dict | None) -> float:
     if not _ok(r) or not r["metrics"]["finished"]:
         return np.inf
@@ -197,9 +206,11 @@ def _claims(repro, idx: dict, halving: dict) -> list[dict[str, Any]]:
 
     # 2 II better than I
     if climb:
-        better = [n for n in TABLE1_CONTROLLER_II
-                  if _ebar(idx.get(("comparison", n, "lu2"))) <= _ebar(idx.get(("comparison", n, "lu1")))]  # fmt: skip
-        n_run = sum(_ok(idx.get(("comparison", n, "lu2"))) for n in TABLE1_CONTROLLER_II)
+        flown = _flown_by_both(idx, TABLE1_CONTROLLER_II, "lu2", "lu1")
+        better = [n for n in flown
+                  if _ebar(idx.get(("comparison", n, "lu2"))) <= _ebar(idx.get(("comparison", n, "lu1")))
+                  and np.isfinite(_ebar(idx.get(("comparison", n, "lu2"))))]  # fmt: skip
+        n_run = len(flown)
         holds = len(better) == n_run and n_run > 0
         claims.append({
             "claim": "controller II better than controller I",
@@ -208,22 +219,26 @@ def _claims(repro, idx: dict, halving: dict) -> list[dict[str, Any]]:
             "holds": holds, "criterion": "II's E_bar not above I's on every Table 1 case II was flown on",
         })  # fmt: skip
         t2 = [c for c in repro.paper["table2"]]
+        # Only cases both controllers were flown on count (the quick subset flies a few).
+        t2_i = _flown_by_both(idx, t2, "lu3", "lu1")
+        t2_ii = _flown_by_both(idx, t2, "lu3", "lu2")
         vs_i = [
             n
-            for n in t2
+            for n in t2_i
             if _ebar(idx.get(("comparison", n, "lu3"))) < _ebar(idx.get(("comparison", n, "lu1")))
         ]
         vs_ii = [
             n
-            for n in t2
+            for n in t2_ii
             if _ebar(idx.get(("comparison", n, "lu3"))) < _ebar(idx.get(("comparison", n, "lu2")))
         ]
-        n_t2 = sum(_ok(idx.get(("comparison", n, "lu3"))) for n in t2)
         claims.append({
             "claim": "controller III better than I on most cases, usually better than II",
             "paper": "III reduces errors of I by up to 90 %; in general better than II (Tables 1-2)",
-            "ours": f"III's E_bar below I's in {len(vs_i)} of {n_t2} Table 2 cases, below II's in {len(vs_ii)}",
-            "holds": len(vs_i) > n_t2 / 2 and len(vs_ii) >= n_t2 / 2,
+            "ours": f"III's E_bar below I's in {len(vs_i)} of {len(t2_i)} Table 2 cases, below "
+                    f"II's in {len(vs_ii)} of {len(t2_ii)}",
+            "holds": (len(vs_i) > len(t2_i) / 2 and len(vs_ii) >= len(t2_ii) / 2)
+                     if t2_i and t2_ii else None,
             "criterion": "III's E_bar below I's on most Table 2 cases and below II's on at least half",
         })  # fmt: skip
         rob = repro.paper["robustness"]

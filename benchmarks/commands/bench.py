@@ -5,13 +5,25 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+#: Longest timing budget per measurement ``--seconds`` accepts (s).
+MAX_SECONDS = 600.0
+
 
 def _bench(args: argparse.Namespace) -> int:
+    import lucontrol_env
     from benchmarks.speed import default_env_id, machine_info, single_env_benchmark
     from lucontrol_env.commands._common import atomic_write_text, print_json, to_jsonable
+    from lucontrol_env.commands._output import check_file_path
 
-    if args.seconds <= 0:
-        raise ValueError("--seconds must be positive")
+    if not 0.0 < args.seconds <= MAX_SECONDS:  # also NaN and infinity
+        raise ValueError(f"--seconds must be within (0, {MAX_SECONDS:g}]; got {args.seconds:g}")
+    if args.env_id is not None and args.env_id not in lucontrol_env.ENV_IDS:
+        raise ValueError(
+            f"--env-id {args.env_id!r} is not a LuControl env; allowed: "
+            f"{', '.join(lucontrol_env.ENV_IDS)}"
+        )
+    if args.out is not None:
+        check_file_path(args.out, "--out")
     env_id = args.env_id or default_env_id()
     result: dict[str, Any] = {
         "machine": machine_info(),
@@ -125,7 +137,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="Lu env of the single-env figure (default LuClimb-v0, LuChallenge1-v0 without the "
         "climb data)",
     )
-    p.add_argument("--seconds", type=float, default=2.0, help="timing budget per measurement")
+    p.add_argument(
+        "--seconds",
+        type=float,
+        default=2.0,
+        help=f"timing budget per measurement, s, in (0, {MAX_SECONDS:g}]",
+    )
     p.add_argument("--quick", action="store_true", help="single-env figure only")
     p.add_argument("--out", default=None, help="also write the JSON to this file")
     p.add_argument("--json", action="store_true", help="print one JSON object")

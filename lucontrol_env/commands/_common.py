@@ -42,6 +42,51 @@ def print_json(obj: Any) -> None:
     print(json.dumps(to_jsonable(obj), indent=2, sort_keys=False))
 
 
+def human_number(value: float) -> str:
+    """A number for people: four significant digits, no exponent between 1e-3 and 1e6
+    (``5.49324036425665`` -> ``5.493``, ``45012.7`` -> ``45013``, ``0.5`` -> ``0.5``,
+    ``None``/NaN -> ``-``)."""
+    if value is None or not np.isfinite(value):
+        return "-"
+    v = float(value)
+    if v == 0.0:
+        return "0"
+    if v.is_integer() and abs(v) < 1e15:
+        return str(int(v))
+    if not 1e-3 <= abs(v) < 1e6:
+        return f"{v:.4g}"
+    decimals = max(0, 3 - int(np.floor(np.log10(abs(v)))))
+    text = f"{v:.{decimals}f}"
+    return text.rstrip("0").rstrip(".") if "." in text else text
+
+
+def human_text(value: Any) -> str:
+    """One value of a result, rounded for reading (see :func:`human_number`)."""
+    value = to_jsonable(value)
+    if isinstance(value, bool) or value is None:
+        return {True: "yes", False: "no", None: "-"}[value]
+    if isinstance(value, (int, float)):
+        return human_number(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(human_text(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k}: {human_text(v)}" for k, v in value.items()) + "}"
+    return str(value)
+
+
+def print_human(result: dict[str, Any], width: int = 24) -> None:
+    """Print ``key: value`` lines, right-aligned keys, numbers rounded; a nested dict indents."""
+    for key, value in result.items():
+        value = to_jsonable(value)
+        flat = isinstance(value, dict) and all(not isinstance(v, dict) for v in value.values())
+        if flat and value:
+            print(f"{key:>{width}}:")
+            for sub, v in value.items():
+                print(f"{sub:>{width + 4}}: {human_text(v)}")
+        else:
+            print(f"{key:>{width}}: {human_text(value)}")
+
+
 def _file_mode(path: Path) -> int:
     """Permission bits for ``path``: those of the file it replaces, else ``0o666`` less the umask
     (what ``open(path, "w")`` would give; ``mkstemp`` alone would leave ``0o600``)."""
@@ -124,7 +169,12 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--aero-scale", type=float, default=None, help="factor on CL, CD, Cm (e.g. 0.7)"
     )
-    parser.add_argument("--control-dt-s", type=float, default=0.02, help="control interval (s)")
+    parser.add_argument(
+        "--control-dt-s",
+        type=float,
+        default=None,
+        help="control interval (s); default: the policy's own (0.02 s for the scripted ones)",
+    )
     parser.add_argument(
         "--env-arg",
         action="append",
@@ -173,6 +223,8 @@ def scenario_kwargs(args: argparse.Namespace) -> dict[str, Any]:
         kwargs["wind"] = args.wind
     if args.aero_scale is not None:
         kwargs["aero_scale"] = args.aero_scale
+    if args.control_dt_s is None:  # the command picks the policy's own interval
+        return kwargs
     if not MIN_CLI_CONTROL_DT_S <= args.control_dt_s <= 1.0:
         # The env accepts any interval in (0, 1] s; from the command line a tiny one is a typo that
         # would fly millions of steps, so it is refused here.

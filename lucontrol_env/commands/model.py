@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
-from lucontrol_env.commands._common import print_json, to_jsonable
+from lucontrol_env.commands._common import print_human, print_json, to_jsonable
 
 
 def _trim(args: argparse.Namespace) -> int:
@@ -23,9 +24,14 @@ def _trim(args: argparse.Namespace) -> int:
     if args.json:
         print_json(out)
     else:
-        for key, value in out.items():
-            print(f"{key:>22}: {value}")
-    return 0 if result.feasible else 1
+        print_human(out, width=22)
+    if not result.feasible:
+        sys.stderr.write(
+            f"lucontrol trim: no trimmed level flight at {args.altitude_ft:g} ft, Mach "
+            f"{args.mach:g} ({result.binding_limit or 'no solution'}): {result.message}\n"
+        )
+        return 1
+    return 0
 
 
 def envelope_summary() -> dict:
@@ -95,9 +101,14 @@ def _envelope(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``trim`` and ``envelope``."""
-    p = sub.add_parser("trim", help="trimmed level flight at an altitude and Mach number")
-    p.add_argument("--altitude-ft", type=float, required=True)
-    p.add_argument("--mach", type=float, required=True)
+    p = sub.add_parser(
+        "trim",
+        help="trimmed level flight at an altitude and Mach number",
+        description="Trimmed level flight at an altitude and Mach number, with its short-period "
+        "mode. Exit code 1 (and a line on stderr) when no trim exists there.",
+    )
+    p.add_argument("--altitude-ft", type=float, required=True, help="altitude, ft, in [0, 80000]")
+    p.add_argument("--mach", type=float, required=True, help="Mach number, in [0.05, 2.5]")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_trim)
     p = sub.add_parser("envelope", help="maximum level Mach against altitude and the ceiling")
