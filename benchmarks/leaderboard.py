@@ -411,12 +411,11 @@ def _entry_info(spec: str) -> dict[str, Any]:
 
 
 # ---------------------------------------------------------------------------------------- driver
-def run_leaderboard(cfg: LeaderboardConfig, progress: bool = True) -> dict[str, Any]:
-    """Fly every entry through every suite and return the JSON-ready result (with the flights'
-    histories under the private key ``_flights`` for the figures)."""
-    from tqdm import tqdm
-
-    cases = suite_cases(cfg)
+def leaderboard_tasks(
+    cfg: LeaderboardConfig, cases: dict[str, list[Any]]
+) -> list[tuple[str, str, str, list[Any]]]:
+    """The chunks to fly, ``(spec, suite, env_id, cases)``, in the order :func:`assemble` reads:
+    entry by entry, suite by suite, env id by env id, at most :data:`CHUNK_SIZE` cases each."""
     tasks: list[tuple[str, str, str, list[Any]]] = []
     for spec in cfg.entries:
         for suite_name, suite_cases_ in cases.items():
@@ -426,6 +425,16 @@ def run_leaderboard(cfg: LeaderboardConfig, progress: bool = True) -> dict[str, 
             for env_id, group in by_env.items():
                 for k in range(0, len(group), CHUNK_SIZE):
                     tasks.append((spec, suite_name, env_id, group[k : k + CHUNK_SIZE]))
+    return tasks
+
+
+def run_leaderboard(cfg: LeaderboardConfig, progress: bool = True) -> dict[str, Any]:
+    """Fly every entry through every suite and return the JSON-ready result (with the flights'
+    histories under the private key ``_flights`` for the figures)."""
+    from tqdm import tqdm
+
+    cases = suite_cases(cfg)
+    tasks = leaderboard_tasks(cfg, cases)
     outputs: list[dict[str, Any]] = [None] * len(tasks)  # type: ignore[list-item]
     bar = tqdm(total=sum(len(t[3]) for t in tasks), desc="leaderboard", unit="flight",
                disable=not progress)  # fmt: skip

@@ -83,7 +83,6 @@ def batched_monte_carlo(
     wall_s = time.perf_counter() - start
     if bar is not None:
         bar.close()
-    ok = ~failed
     out: dict[str, Any] = {
         "policy": policy,
         "env_id": env_id,
@@ -93,11 +92,7 @@ def batched_monte_carlo(
         "wall_time_s": wall_s,
         "flights_per_s": n / wall_s,
         "aircraft_steps_per_s": n * steps / wall_s,
-        "E_bar_mean_ft": float(np.mean(e_bar[ok])) if ok.any() else None,
-        "E_bar_p95_ft": float(np.percentile(e_bar[ok], 95)) if ok.any() else None,
-        "E_bar_worst_ft": float(np.max(e_bar[ok])) if ok.any() else None,
-        "E_max_worst_ft": float(np.max(e_max[ok])) if ok.any() else None,
-        "failure_rate": float(failed.mean()),
+        **flight_statistics(e_bar, e_max, failed),
     }
     if per_flight:
         out["flights"] = {
@@ -106,6 +101,23 @@ def batched_monte_carlo(
             "failed": failed.tolist(),
         }
     return out
+
+
+def flight_statistics(e_bar: np.ndarray, e_max: np.ndarray, failed: np.ndarray) -> dict[str, Any]:
+    """The study's statistics of N flights (arrays in flight order; ``None`` if all failed).
+
+    Over the finished flights F (not crashed, not departed): mean, 95th percentile (linear
+    interpolation) and maximum of E_bar, maximum of E_max; over all N: failure rate |failed| / N.
+    """
+    ok = ~np.asarray(failed, dtype=bool)
+    e_bar, e_max = np.asarray(e_bar, dtype=float), np.asarray(e_max, dtype=float)
+    return {
+        "E_bar_mean_ft": float(np.mean(e_bar[ok])) if ok.any() else None,
+        "E_bar_p95_ft": float(np.percentile(e_bar[ok], 95)) if ok.any() else None,
+        "E_bar_worst_ft": float(np.max(e_bar[ok])) if ok.any() else None,
+        "E_max_worst_ft": float(np.max(e_max[ok])) if ok.any() else None,
+        "failure_rate": float((~ok).mean()),
+    }
 
 
 def plot_monte_carlo(result: dict[str, Any], path: str) -> None:

@@ -1,4 +1,5 @@
-"""``lucontrol leaderboard [--out DIR] [--json] [--policy SPEC ...] [--mc-n 100] [--seed 0]``."""
+"""``lucontrol leaderboard [--out DIR] [--json] [--policy SPEC ...] [--mc-n 100] [--seed 0]
+[--backend local|ray] [--address ADDR]``."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import time
 
 
 def _leaderboard(args: argparse.Namespace) -> int:
+    from benchmarks.commands._backend import check_local
     from benchmarks.leaderboard import LeaderboardConfig, default_entries, run_leaderboard
     from benchmarks.leaderboard_report import markdown, public, write_outputs
     from lucontrol_env.commands._common import print_json
@@ -29,7 +31,13 @@ def _leaderboard(args: argparse.Namespace) -> int:
         max_cases=args.max_cases,
     )  # fmt: skip
     start = time.perf_counter()
-    result = run_leaderboard(cfg, progress=not args.no_progress)
+    if args.backend == "ray":
+        from benchmarks.distributed import ray_leaderboard
+
+        result = ray_leaderboard(cfg, address=args.address, progress=not args.no_progress)
+    else:
+        check_local(args)
+        result = run_leaderboard(cfg, progress=not args.no_progress)
     paths = write_outputs(result, args.out, figures=not args.no_figures)
     sys.stderr.write(
         f"leaderboard: {len(entries)} entries in {time.perf_counter() - start:.0f} s; wrote "
@@ -70,6 +78,7 @@ def _check_specs(entries: list[str]) -> None:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``leaderboard``."""
+    from benchmarks.commands._backend import add_backend_arguments
     from benchmarks.leaderboard import SUITE_ORDER
 
     p = sub.add_parser(
@@ -95,4 +104,5 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--max-cases", type=int, default=None, help="first N cases of each suite")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_backend_arguments(p)
     p.set_defaults(func=_leaderboard)

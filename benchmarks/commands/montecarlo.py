@@ -1,4 +1,5 @@
-"""``lucontrol montecarlo [--n 10000] [--policy lu3] [--seed 0] [--out DIR] [--json]``."""
+"""``lucontrol montecarlo [--n 10000] [--policy lu3] [--seed 0] [--out DIR] [--json]
+[--backend local|ray] [--address ADDR] [--shard-size N]``."""
 
 from __future__ import annotations
 
@@ -8,12 +9,22 @@ from pathlib import Path
 
 
 def _montecarlo(args: argparse.Namespace) -> int:
+    from benchmarks.commands._backend import check_local
     from benchmarks.monte_carlo import batched_monte_carlo, plot_monte_carlo, summary_line
     from lucontrol_env.commands._common import atomic_write_text, print_json
 
-    result = batched_monte_carlo(
-        args.n, args.policy, args.seed, progress=not args.json, per_flight=args.out is not None
-    )
+    if args.backend == "ray":
+        from benchmarks.distributed import ray_monte_carlo
+
+        result = ray_monte_carlo(
+            args.n, args.policy, args.seed, address=args.address, shard_size=args.shard_size,
+            progress=not args.json, per_flight=args.out is not None,
+        )  # fmt: skip
+    else:
+        check_local(args, "shard_size")
+        result = batched_monte_carlo(
+            args.n, args.policy, args.seed, progress=not args.json, per_flight=args.out is not None
+        )
     summary = {k: v for k, v in result.items() if k != "flights"}
     if args.out is not None:
         out = Path(args.out)
@@ -42,6 +53,7 @@ def _positive_int(text: str) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``montecarlo``."""
+    from benchmarks.commands._backend import add_backend_arguments
     from benchmarks.monte_carlo import POLICIES
 
     p = sub.add_parser(
@@ -55,4 +67,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--out", default=None, help="directory for monte_carlo.json (every flight) and a histogram"
     )
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    add_backend_arguments(p)
+    p.add_argument(
+        "--shard-size", type=_positive_int, default=None, metavar="N",
+        help="flights per Ray task (default: 2 shards per CPU of the cluster, at most 5,000)",
+    )  # fmt: skip
     p.set_defaults(func=_montecarlo)
