@@ -24,7 +24,6 @@ on one suite chunk are flown in lockstep with one batched ``predict`` per step, 
 from __future__ import annotations
 
 import math
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -444,12 +443,10 @@ def run_leaderboard(cfg: LeaderboardConfig, progress: bool = True) -> dict[str, 
             outputs[i] = _task(t)
             bar.update(len(t[3]))
     else:
-        import multiprocessing as mp
+        from benchmarks.worker_pool import worker_pool
 
         order = sorted(range(len(tasks)), key=lambda i: -len(tasks[i][3]))
-        with ProcessPoolExecutor(
-            cfg.workers, mp_context=mp.get_context("spawn"), initializer=_worker_init
-        ) as pool:
+        with worker_pool(cfg.workers, initializer=_worker_init) as pool:
             futures = {pool.submit(_task, tasks[i]): i for i in order}
             from concurrent.futures import as_completed
 
