@@ -23,7 +23,7 @@ from typing import Any
 COMMAND_PACKAGES = ("lucontrol_env.commands", "baselines.commands", "benchmarks.commands")
 
 
-class UsageError(Exception):
+class UsageError(ValueError):
     """A problem with what the user asked for; reported in one line, exit code 2."""
 
 
