@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from lucontrol_env.kernel import GROUND_ALTITUDE_FT
 from lucontrol_env.suites import SUITES, TABLE1_CONTROLLER_II, Case
 
 PAPER_NUMBERS_FILE = Path(__file__).resolve().parent / "paper_numbers.json"
@@ -72,6 +73,7 @@ class Job:
         control_dt_s: Control interval (s).
         policy_kwargs: Overrides for a Lu controller (e.g. weights), as sorted items.
         keep_record: Return the whole flight history (for figures).
+        ground_altitude_ft: The env's ground (ft), or None for none (the paper's climbs).
     """
 
     section: str
@@ -80,12 +82,16 @@ class Job:
     control_dt_s: float = CONTROL_DT_S
     policy_kwargs: tuple = ()
     keep_record: bool = False
+    ground_altitude_ft: float | None = GROUND_ALTITUDE_FT
 
     @property
     def key(self) -> str:
         """Unique label of the flight."""
         extra = "" if not self.policy_kwargs else " " + json.dumps(dict(self.policy_kwargs))
-        return f"{self.section}|{self.case.name}|{self.policy}{extra}|dt={self.control_dt_s:g}"
+        ground = "" if self.ground_altitude_ft == GROUND_ALTITUDE_FT else "|no ground"
+        return (
+            f"{self.section}|{self.case.name}|{self.policy}{extra}|dt={self.control_dt_s:g}{ground}"
+        )
 
 
 def load_paper_numbers() -> dict[str, Any]:
@@ -149,9 +155,17 @@ def _make_env(job: Job):
         from lucontrol_env.envs import LuFlightEnv
 
         return LuFlightEnv(
-            model_flight_reference(), control_dt_s=job.control_dt_s, **job.case.env_kwargs()
+            model_flight_reference(),
+            control_dt_s=job.control_dt_s,
+            ground_altitude_ft=job.ground_altitude_ft,
+            **job.case.env_kwargs(),
         )
-    return gym.make(job.case.env_id, control_dt_s=job.control_dt_s, **job.case.env_kwargs())
+    return gym.make(
+        job.case.env_id,
+        control_dt_s=job.control_dt_s,
+        ground_altitude_ft=job.ground_altitude_ft,
+        **job.case.env_kwargs(),
+    )
 
 
 def run_job(job: Job) -> dict[str, Any]:
@@ -214,9 +228,10 @@ def build_jobs(quick: bool, climb_ok: bool, control_dt_s: float = CONTROL_DT_S) 
     if not quick:
         add("zero-error", Case(MODEL_FLIGHT_ENV, "model flight, h and theta only"), lu_all)
     if climb_ok:
+        # The paper's climbs had no ground (its Table 1 flies a -5 deg theta0 below h = 0).
         nominal = Case("LuClimb-v0", "nominal")
         add("zero-error", nominal, ("lu3", "open-loop") if quick else
-            ("lu1", "lu2", "lu3", "lu3-qp", "open-loop"))  # fmt: skip
+            ("lu1", "lu2", "lu3", "lu3-qp", "open-loop"), ground_altitude_ft=None)  # fmt: skip
         union: dict[str, Case] = {}
         for c in SUITES["table1"] + SUITES["table2"]:
             union.setdefault(c.name, c)
@@ -225,11 +240,19 @@ def build_jobs(quick: bool, climb_ok: bool, control_dt_s: float = CONTROL_DT_S) 
             cases = [union["+80 ft/s V0"], union["-5 deg alpha0"]]
         for c in cases:
             add(
-                "comparison", c, ("lu1", "lu2", "lu3") if quick else ("lu1", "lu2", "lu3", "lu3-qp")
+                "comparison",
+                c,
+                ("lu1", "lu2", "lu3") if quick else ("lu1", "lu2", "lu3", "lu3-qp"),
+                ground_altitude_ft=None,
             )
         rob = SUITES["robustness"][:1] if quick else SUITES["robustness"]
         for c in rob:
-            add("robustness", c, ("lu3", "open-loop") if quick else ("lu3", "lu3-qp", "open-loop"))
+            add(
+                "robustness",
+                c,
+                ("lu3", "open-loop") if quick else ("lu3", "lu3-qp", "open-loop"),
+                ground_altitude_ft=None,
+            )
     for c in SUITES["challenge"]:
         add("challenge", c, ("lu3",) if quick else ("lu1", "lu2", "lu3", "lu3-qp"))
     base = list(jobs)

@@ -11,6 +11,7 @@ from benchmarks.reproduction_report import (
     _paper,
     per_controller_text,
 )
+from lucontrol_env.kernel import GROUND_ALTITUDE_FT
 
 _HOLDS = {True: "**holds**", False: "**does not hold**", None: "not evaluated"}
 
@@ -57,7 +58,18 @@ def render_markdown(repro, idx: dict, data: dict[str, Any]) -> str:
             rows.append([name, _paper(d["I"]), _fmt(idx.get(("comparison", name, "lu1"))),
                          _paper(d["II"]), _fmt(idx.get(("comparison", name, "lu2")))])  # fmt: skip
         md += ["## Table 1 (controllers I and II)", "",
+               "The climbs (zero error, Tables 1-2, robustness) fly with no ground, the paper's "
+               "condition (its Table 1 flies a -5 deg theta0 below h = 0); the Challenge tasks and "
+               f"the model flight keep the envs' ground ({GROUND_ALTITUDE_FT:g} ft).", "",
                _table(["perturbation", "paper I", "ours I", "paper II", "ours II"], rows), ""]  # fmt: skip
+        fin = data.get("finished_cases") or {}
+        frows = [
+            [table.replace("table", "Table "), column, f"{c['paper_finished']} of {c['paper_cases']}",
+             f"{c['finished']} of {c['paper_cases']}", ", ".join(c["not_finished"]) or "-"]
+            for table, cols in fin.items() for column, c in cols.items()
+        ]  # fmt: skip
+        md += ["Cases flown to the end (no crash, no departure):", "",
+               _table(["table", "controller", "paper", "ours", "ours not finished"], frows), ""]  # fmt: skip
         rows = []
         for name, d in p["table2"].items():
             rows.append([name, _paper(d["III"]), _fmt(idx.get(("comparison", name, "lu3"))),

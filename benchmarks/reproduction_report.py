@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from benchmarks.reproduction import DELTA_TRACE_S
+from lucontrol_env.kernel import GROUND_ALTITUDE_FT
 from lucontrol_env.suites import TABLE1_CONTROLLER_II
 
 POLICY_LABEL = {"lu1": "I", "lu2": "II", "lu3": "III", "lu3-qp": "III-QP", "open-loop": "open loop"}
@@ -108,6 +109,33 @@ def delta_branch_time_s(a: dict | None, b: dict | None, factor: float = 2.0) -> 
     ratio = np.abs(np.log(np.asarray(ta[:n]) / np.asarray(tb[:n])))
     parted = np.flatnonzero(ratio > np.log(factor))
     return float(parted[0] * DELTA_TRACE_S) if parted.size else None
+
+
+def finish_counts(idx: dict, paper: dict[str, Any]) -> dict[str, Any]:
+    """How many of the paper's Table 1-2 cases each controller finishes (no crash, no departure).
+
+    Per table and controller: the cases the paper reports for it, how many it flew to the end
+    (the paper's: all it reports), and how many ours finishes out of the same cases.
+    """
+    out: dict[str, Any] = {}
+    for table, columns in (("table1", {"I": "lu1", "II": "lu2"}), ("table2", {"III": "lu3"})):
+        rows: dict[str, Any] = {}
+        for column, policy in columns.items():
+            cases = [name for name, d in paper[table].items() if d.get(column) is not None]
+            finished = [
+                name
+                for name in cases
+                if _ok(r := idx.get(("comparison", name, policy))) and r["metrics"]["finished"]
+            ]
+            rows[column] = {
+                "policy": policy,
+                "paper_cases": len(cases),
+                "paper_finished": len(cases),
+                "finished": len(finished),
+                "not_finished": [name for name in cases if name not in finished],
+            }
+        out[table] = rows
+    return out
 
 
 def halving_check(results: list[dict]) -> dict[str, Any]:
@@ -390,6 +418,7 @@ def write_report(repro, out: Path) -> dict[str, Any]:
             "section": j.section, "case": j.case.as_dict(), "policy": j.policy,
             "policy_kwargs": {k: v for k, v in j.policy_kwargs if k != "_of"},
             "control_dt_s": j.control_dt_s, "of": r.get("of"),
+            "ground_altitude_ft": j.ground_altitude_ft,
             "metrics": r.get("metrics"), "error": r.get("error"),
             "delta_s": r.get("delta_s"), "wall_s": r.get("wall_s"), "steps": r.get("steps"),
         })  # fmt: skip
@@ -402,6 +431,13 @@ def write_report(repro, out: Path) -> dict[str, Any]:
         "wall_time_s": repro.wall_s,
         "workers": repro.workers,
         "machine": {"python": platform.python_version(), "machine": platform.machine()},
+        "ground": {
+            "climb (zero-error, Tables 1-2, robustness)": None,
+            "model flight and Challenge tasks": GROUND_ALTITUDE_FT,
+            "note": "the paper's climbs had no ground (its Table 1 flies a -5 deg theta0 below "
+            "h = 0); envs, leaderboard and agents keep the ground",
+        },
+        "finished_cases": finish_counts(idx, repro.paper) if repro.climb_ok else None,
         "claims": claims,
         "halving_check": halving,
         "qp_vs_clip": _qp_summary(repro.results),

@@ -105,7 +105,9 @@ def _flat_integrator() -> tuple[Any, dict[str, tuple[Any, dict[str, Any]]]]:
         "state_derivative_into", _dynamics.state_derivative_into, a, "density_slug_ft3",
         "speed_of_sound_fps", "aero_coefficients", "pitch_damping_per_rad", "thrust_lbf",
     )  # fmt: skip
-    make("_deriv", _integrate._deriv, a, "wind_at", "state_derivative_into")
+    # Not inlined into rk4_step: four inlined copies of the right-hand side took three quarters
+    # of the first run's compile time; LLVM still optimises across the call.
+    make("_deriv", _integrate._deriv, "never", "wind_at", "state_derivative_into")
     make("rk4_step", _integrate.rk4_step, "never", "_deriv")
     make("advance", _integrate.advance, "never", "rk4_step")
     make("_cell", _references._cell, a)
@@ -125,15 +127,17 @@ METRIC_EMAX, METRIC_EINT, METRIC_MACH, METRIC_TIME, METRIC_PREV, METRIC_CLIPPED 
 N_METRICS = 6
 
 STATUS_OK, STATUS_CRASH, STATUS_DEPARTURE, STATUS_MACH, STATUS_NONFINITE = range(5)
-#: The ground, in the altitude datum of the paper's Eq. 21: h = 0 is the 35 ft takeoff screen height
-#: (14 CFR 25.113) at which the climb starts, so the runway lies 35 ft below it. The untrimmed Eq. 21
-#: state sinks 0.7 ft before the climb takes hold, which a ground at h = 0 would call a crash.
+#: The default ground, in the altitude datum of the paper's Eq. 21: h = 0 is the 35 ft takeoff screen
+#: height (14 CFR 25.113) at which the climb starts, so the runway lies 35 ft below it. The untrimmed
+#: Eq. 21 state sinks 0.7 ft before the climb takes hold, which a ground at h = 0 would call a crash.
+#: Envs take another ground, or none, through ``ground_altitude_ft`` (``PARAM_GROUND``; no ground
+#: is stored as -inf, and the flight then ends only on leaving the state envelope).
 GROUND_ALTITUDE_FT = -35.0
 #: Returned by the drivers (never by :func:`env_step`) when an action is NaN or infinite.
 STATUS_BAD_ACTION = -1
 STATUS_REASONS = {
     STATUS_OK: "",
-    STATUS_CRASH: "crash: altitude below the ground (h < -35 ft)",
+    STATUS_CRASH: "crash: altitude below the ground",
     STATUS_DEPARTURE: "departure: state outside the model's envelope",
     STATUS_MACH: "departure: Mach beyond the aerodynamic tables",
     STATUS_NONFINITE: "departure: non-finite state",
@@ -179,12 +183,13 @@ def _clip_and_map(
 
 
 @njit(cache=True, inline="always")
-def flight_status(m: ModelArrays, x: np.ndarray) -> int:
-    """Termination status of a state: crash, envelope departure, Mach beyond tables, or OK."""
+def flight_status(m: ModelArrays, x: np.ndarray, ground_ft: float) -> int:
+    """Termination status of a state: crash (``h < ground_ft``), envelope departure, Mach beyond
+    tables, or OK. ``ground_ft = -inf``: no ground."""
     for i in range(6):
         if not np.isfinite(x[i]):
             return STATUS_NONFINITE
-    if x[IH] < GROUND_ALTITUDE_FT:
+    if x[IH] < ground_ft:
         return STATUS_CRASH
     for i in range(6):
         if x[i] < _LOWER[i] or x[i] > _UPPER[i]:
@@ -239,6 +244,7 @@ def env_step(
     ref_ddot: np.ndarray,
     mask: np.ndarray,
     duration_s: float,
+    ground_ft: float,
     metrics: np.ndarray,
     terms: np.ndarray,
     obs: np.ndarray,
@@ -258,7 +264,7 @@ def env_step(
         aero_scale, rate_limit_rad_s, engine_lag_s, work,
     )  # fmt: skip
     t_new = t_s + dt_s
-    status = flight_status(m, x)
+    status = flight_status(m, x, ground_ft)
     if status == STATUS_NONFINITE:
         for i in range(6):
             if not np.isfinite(x[i]):
@@ -295,10 +301,11 @@ ROW_X, ROW_ACTUATOR, ROW_PREVIOUS, ROW_METRICS, ROW_SCALE, ROW_TERMS = 0, 6, 8, 
 ROW_LEN = 25
 
 # Parameters shared by every environment of a vector env (float64 array of PARAM_LEN).
-PARAM_DT, PARAM_SUBSTEPS, PARAM_RATE, PARAM_LAG, PARAM_REF_DT, PARAM_DURATION, PARAM_MAX_STEPS = (
-    range(7)
-)
-PARAM_LEN = 7
+(
+    PARAM_DT, PARAM_SUBSTEPS, PARAM_RATE, PARAM_LAG, PARAM_REF_DT, PARAM_DURATION, PARAM_MAX_STEPS,
+    PARAM_GROUND,
+) = range(8)  # fmt: skip
+PARAM_LEN = 8
 
 # The single env's buffer: the row, its step count and wind kind, the action, the scratch, and the
 # parameters.
@@ -387,7 +394,7 @@ def single_env_step(t: np.ndarray, buf: np.ndarray, obs: np.ndarray, action: np.
         view1(t, SLOT_WIND_ALTITUDE), view1(t, SLOT_WIND_FPS), b[ROW_SCALE:ROW_SCALE + 3],
         p[PARAM_RATE], p[PARAM_LAG], p[PARAM_REF_DT], view2(t, SLOT_REF_STATE),
         view2(t, SLOT_REF_DOT), view2(t, SLOT_REF_DDOT), view1(t, SLOT_MASK), p[PARAM_DURATION],
-        b[ROW_METRICS:ROW_METRICS + 6], b[ROW_TERMS:ROW_TERMS + 6], borrow(obs),
+        p[PARAM_GROUND], b[ROW_METRICS:ROW_METRICS + 6], b[ROW_TERMS:ROW_TERMS + 6], borrow(obs),
         b[SINGLE_WORK:SINGLE_WORK + 30].reshape((5, 6)),
     )  # fmt: skip
     b[SINGLE_STEPS] += 1.0

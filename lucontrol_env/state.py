@@ -47,7 +47,7 @@ STATE_VARIABLES: tuple[StateVariable, ...] = (
     StateVariable("alpha_rad", "alpha", "rad", "deg", 1.0 / _DEG, 0.5, -30.0 * _DEG, 90.0 * _DEG),
     StateVariable("theta_rad", "theta", "rad", "deg", 1.0 / _DEG, 1.0, -np.pi, np.pi),
     StateVariable("q_rad_s", "q", "rad/s", "deg/s", 1.0 / _DEG, 1.0, -3.0, 3.0),
-    StateVariable("altitude_ft", "h", "ft", "ft", 1.0, 25000.0, -35.0, 80000.0),
+    StateVariable("altitude_ft", "h", "ft", "ft", 1.0, 25000.0, -5000.0, 80000.0),
     StateVariable("downrange_ft", "d", "ft", "ft", 1.0, 500000.0, -1e7, 1e7),
 )
 

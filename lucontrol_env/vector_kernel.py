@@ -21,6 +21,7 @@ from lucontrol_env.kernel import (
     METRIC_PREV,
     PARAM_DT,
     PARAM_DURATION,
+    PARAM_GROUND,
     PARAM_LAG,
     PARAM_MAX_STEPS,
     PARAM_RATE,
@@ -64,6 +65,7 @@ def _batch_range(
     dt, ns = params[PARAM_DT], int(params[PARAM_SUBSTEPS])
     rate, lag, ref_dt = params[PARAM_RATE], params[PARAM_LAG], params[PARAM_REF_DT]
     duration, max_steps = params[PARAM_DURATION], int(params[PARAM_MAX_STEPS])
+    ground = params[PARAM_GROUND]
     r, o, wa, wf = borrow(rows), borrow(obs), borrow(wind_alt), borrow(wind_fps)
     # The scratch is reached through reference-count-free views; ``scratch`` owns it and is read
     # after the loop, so it outlives them.
@@ -89,7 +91,7 @@ def _batch_range(
             m, row[ROW_X:ROW_X + 6], row[ROW_ACTUATOR:ROW_ACTUATOR + 2],
             row[ROW_PREVIOUS:ROW_PREVIOUS + 2], a, steps[i] * dt, dt, ns, lower, upper,
             wind_kind[k], wa[k, :n], wf[k, :n], row[ROW_SCALE:ROW_SCALE + 3], rate, lag, ref_dt,
-            rs, rd, rdd, mask, duration, row[ROW_METRICS:ROW_METRICS + 6],
+            rs, rd, rdd, mask, duration, ground, row[ROW_METRICS:ROW_METRICS + 6],
             row[ROW_TERMS:ROW_TERMS + 6], o[i], work,
         )  # fmt: skip
         steps[i] += 1
@@ -193,7 +195,7 @@ def batch_reset(
         n = wind_len[k]
         w0, _ = wind_at(wind_kind[k], wa[k, :n], wf[k, :n], x[IH])
         x[IV] -= w0
-        st = flight_status(m, x)
+        st = flight_status(m, x, params[PARAM_GROUND])
         status_out[j] = st
         if st != STATUS_OK:
             bad += 1
