@@ -20,7 +20,13 @@ POLICIES: dict[str, Callable[[str, Any], Any]] = {
     "trim-hold": lambda env_id, env: TrimHoldPolicy(),
     "random": lambda env_id, env: RandomPolicy(seed=0),
 }
-_PLUGIN_MODULES = ("baselines.lu", "baselines.open_loop", "baselines.pretrained")
+_PLUGIN_MODULES = (
+    "baselines.lu",
+    "baselines.open_loop",
+    "baselines.nmpc",
+    "baselines.lu_gamma",
+    "baselines.pretrained",
+)
 
 
 def _load_plugins() -> None:

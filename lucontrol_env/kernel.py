@@ -119,6 +119,8 @@ def _flat_integrator() -> tuple[Any, dict[str, tuple[Any, dict[str, Any]]]]:
 _FLAT, FLAT_PLAN = _flat_integrator()
 #: :func:`lucontrol_env.integrate.advance`, compiled flat (same arguments, same numbers).
 advance = _FLAT["advance"]
+#: :func:`lucontrol_env.integrate.rk4_step`, compiled flat (one RK4 step of the nominal dynamics).
+FLAT_RK4_STEP = _FLAT["rk4_step"]
 speed_of_sound_fps = _FLAT["speed_of_sound_fps"]
 reference_at = _FLAT["reference_at"]
 encode_into = _FLAT["encode_into"]

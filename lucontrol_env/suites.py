@@ -36,6 +36,8 @@ class Case:
             display units: ft/s, deg, deg/s, ft).
         wind: ``None`` or ``"paper"`` (Eq. 32).
         aero_scale: Truth-model factor on CL, CD and Cm together.
+        env_args: Task arguments of ``gym.make(env_id, **env_args)`` (e.g. the point-to-point
+            task's ``h0_ft, mach0, ...``); empty for the registered tasks.
     """
 
     env_id: str
@@ -43,6 +45,7 @@ class Case:
     perturbation: dict[str, float] = field(default_factory=dict)
     wind: str | None = None
     aero_scale: float = 1.0
+    env_args: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         parse_perturbation(self.perturbation)
@@ -52,7 +55,7 @@ class Case:
 
     def env_kwargs(self) -> dict[str, Any]:
         """Keyword arguments of ``gym.make(self.env_id, **...)`` for this case."""
-        kwargs: dict[str, Any] = {}
+        kwargs: dict[str, Any] = dict(self.env_args)
         if self.perturbation:
             kwargs["perturbation"] = dict(self.perturbation)
         if self.wind is not None:
@@ -69,6 +72,7 @@ class Case:
             "perturbation": dict(self.perturbation),
             "wind": self.wind,
             "aero_scale": self.aero_scale,
+            "env_args": dict(self.env_args),
         }
 
 
