@@ -29,12 +29,15 @@ from typing import Any
 
 import numpy as np
 
-SUITE_ORDER: tuple[str, ...] = ("table1", "table2", "robustness", "challenge", "monte_carlo")
+SUITE_ORDER: tuple[str, ...] = (
+    "table1", "table2", "robustness", "challenge", "point_to_point", "monte_carlo",
+)  # fmt: skip
 SUITE_TITLES = {
     "table1": "Table 1 perturbations",
     "table2": "Table 2 perturbations",
     "robustness": "Robustness (wind, aero +-30 %)",
     "challenge": "Challenge tasks",
+    "point_to_point": "Point-to-point suite",
     "monte_carlo": "Monte-Carlo",
 }
 SCRIPTED_ENTRIES: tuple[str, ...] = ("lu1", "lu2", "lu3", "lu3-qp", "open-loop")
@@ -97,7 +100,12 @@ def suite_cases(cfg: LeaderboardConfig) -> dict[str, list[Any]]:
 
     out: dict[str, list[Any]] = {}
     for name in cfg.suites:
-        cases = monte_carlo(cfg.mc_n, cfg.seed) if name == "monte_carlo" else list(suite(name))
+        if name == "point_to_point":
+            from lucontrol_env.point_to_point_suite import point_to_point_cases
+
+            cases = point_to_point_cases()
+        else:
+            cases = monte_carlo(cfg.mc_n, cfg.seed) if name == "monte_carlo" else list(suite(name))
         out[name] = cases[: cfg.max_cases] if cfg.max_cases is not None else cases
     return out
 
@@ -127,15 +135,17 @@ def _worker_init() -> None:
         pass
 
 
-def _make_env(env_id: str, control_dt_s: float) -> Any:
+def _make_env(env_id: str, control_dt_s: float, env_args: dict[str, Any] | None = None) -> Any:
     import gymnasium as gym
 
     import lucontrol_env  # noqa: F401 - registers the ids
 
-    return gym.make(env_id, control_dt_s=control_dt_s).unwrapped
+    return gym.make(env_id, control_dt_s=control_dt_s, **dict(env_args or {})).unwrapped
 
 
-def resolve_entry(spec: str, env_id: str) -> tuple[Any, Any, float]:
+def resolve_entry(
+    spec: str, env_id: str, env_args: dict[str, Any] | None = None
+) -> tuple[Any, Any, float]:
     """Build ``(policy, env, control_dt_s)`` for one entry on one env id: the env at the policy's
     control interval (``policy.control_dt_s`` if set, else the default) and the policy for it.
 
@@ -145,12 +155,12 @@ def resolve_entry(spec: str, env_id: str) -> tuple[Any, Any, float]:
     """
     from baselines.registry import make_policy
 
-    env = _make_env(env_id, DEFAULT_CONTROL_DT_S)
+    env = _make_env(env_id, DEFAULT_CONTROL_DT_S, env_args)
     policy = make_policy(spec, env_id, env)
     dt = getattr(policy, "control_dt_s", None)
     dt = float(dt) if dt else DEFAULT_CONTROL_DT_S
     if not math.isclose(dt, env.control_dt_s):
-        env = _make_env(env_id, dt)
+        env = _make_env(env_id, dt, env_args)
         policy = make_policy(spec, env_id, env)
     return policy, env, dt
 
@@ -169,14 +179,16 @@ def fly_cases(spec: str, env_id: str, cases: list[Any]) -> tuple[float, list[Fli
     Returns:
         ``(control_dt_s, results)`` in the order of ``cases``.
     """
-    policy, env0, dt = resolve_entry(spec, env_id)
+    # Cases of one chunk share their task arguments (point-to-point tasks; see leaderboard_tasks).
+    env_args = dict(getattr(cases[0], "env_args", {}) or {}) if cases else {}
+    policy, env0, dt = resolve_entry(spec, env_id, env_args)
     try:
-        return dt, _fly_lockstep(policy, env0, env_id, dt, cases)
+        return dt, _fly_lockstep(policy, env0, env_id, dt, cases, env_args=env_args)
     except _NoBatch:
         out = []
         for case in cases:
-            policy, env0, dt = resolve_entry(spec, env_id)
-            out += _fly_lockstep(policy, env0, env_id, dt, [case], single=True)
+            policy, env0, dt = resolve_entry(spec, env_id, env_args)
+            out += _fly_lockstep(policy, env0, env_id, dt, [case], single=True, env_args=env_args)
         return dt, out
 
 
@@ -185,9 +197,15 @@ class _NoBatch(Exception):
 
 
 def _fly_lockstep(
-    policy: Any, env0: Any, env_id: str, dt: float, cases: list[Any], single: bool = False
+    policy: Any,
+    env0: Any,
+    env_id: str,
+    dt: float,
+    cases: list[Any],
+    single: bool = False,
+    env_args: dict[str, Any] | None = None,
 ) -> list[FlightResult]:
-    envs = [env0] + [_make_env(env_id, dt) for _ in cases[1:]]
+    envs = [env0] + [_make_env(env_id, dt, env_args) for _ in cases[1:]]
     n = len(cases)
     obs = np.stack([
         env.reset(seed=0, options=_options(case))[0] for env, case in zip(envs, cases, strict=True)
@@ -414,14 +432,16 @@ def leaderboard_tasks(
     cfg: LeaderboardConfig, cases: dict[str, list[Any]]
 ) -> list[tuple[str, str, str, list[Any]]]:
     """The chunks to fly, ``(spec, suite, env_id, cases)``, in the order :func:`assemble` reads:
-    entry by entry, suite by suite, env id by env id, at most :data:`CHUNK_SIZE` cases each."""
+    entry by entry, suite by suite, env id (and task arguments) by env id, at most
+    :data:`CHUNK_SIZE` cases each."""
     tasks: list[tuple[str, str, str, list[Any]]] = []
     for spec in cfg.entries:
         for suite_name, suite_cases_ in cases.items():
-            by_env: dict[str, list[Any]] = {}
+            by_env: dict[tuple[str, str], list[Any]] = {}
             for c in suite_cases_:
-                by_env.setdefault(c.env_id, []).append(c)
-            for env_id, group in by_env.items():
+                args = sorted(getattr(c, "env_args", {}).items())
+                by_env.setdefault((c.env_id, repr(args)), []).append(c)
+            for (env_id, _), group in by_env.items():
                 for k in range(0, len(group), CHUNK_SIZE):
                     tasks.append((spec, suite_name, env_id, group[k : k + CHUNK_SIZE]))
     return tasks
@@ -500,5 +520,8 @@ def assemble(
     result["ranking"] = rank(entries, cfg.suites)
     result["headline"] = headline(result)
     result["seed_groups"] = seed_groups(result)
+    from benchmarks.oracle_scores import oracle_summary
+
+    result["oracle"] = oracle_summary(result)
     result["_flights"] = flights
     return result

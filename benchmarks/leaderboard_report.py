@@ -85,6 +85,9 @@ def markdown(result: dict[str, Any]) -> str:
         lines += ["", "n/a (the entry cannot fly the suite):", ""]
         lines += [f"[^{k}]: {n[2:]}" for k, n in enumerate(notes, 1)]
     lines += _headline_lines(result) + _seed_lines(result)
+    from benchmarks.oracle_scores import oracle_lines
+
+    lines += oracle_lines(result)
     for s in suites:
         lines += _suite_lines(result, s)
     return "\n".join(lines) + "\n"

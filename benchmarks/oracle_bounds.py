@@ -35,7 +35,9 @@ def task_list(n: int, seed: int, challenge: bool = True) -> list[dict[str, Any]]
     tasks = []
     if challenge:
         for k, env_id in enumerate(CHALLENGE_IDS, start=1):
-            tasks.append({"name": f"task {k}", "kind": "challenge", "env_id": env_id, "env_args": {}})
+            tasks.append(
+                {"name": f"task {k}", "kind": "challenge", "env_id": env_id, "env_args": {}}
+            )
     for t in point_to_point_tasks(n, seed):
         tasks.append({**t, "env_id": POINT_TO_POINT_ENV_ID})
     return tasks
@@ -95,8 +97,10 @@ def _run(args: argparse.Namespace) -> int:
     for task in tasks:
         name = task["name"]
         keep = old.get(name)
-        if keep is not None and keep.get("env_args") == task["env_args"] and (
-            not args.only or name not in args.only
+        if (
+            keep is not None
+            and keep.get("env_args") == task["env_args"]
+            and (not args.only or name not in args.only)
         ):
             done.append(keep)
             continue
@@ -117,8 +121,11 @@ def _run(args: argparse.Namespace) -> int:
             f"{result['challenge_limits_attainable']}, {time.perf_counter() - start:.0f} s\n"
         )
         doc = {
-            "generator": {"module": "lucontrol_env.point_to_point_suite", "n": args.n,
-                          "seed": args.seed},  # fmt: skip
+            "generator": {
+                "module": "lucontrol_env.point_to_point_suite",
+                "n": args.n,
+                "seed": args.seed,
+            },  # fmt: skip
             "tables_sha256": sha,
             "command": _command(args),
             "settings": to_jsonable(settings),
@@ -128,7 +135,11 @@ def _run(args: argparse.Namespace) -> int:
         atomic_write_text(out_path, json.dumps(to_jsonable(doc), indent=1) + "\n")
     names = {t["name"] for t in done}
     doc = {
-        "generator": {"module": "lucontrol_env.point_to_point_suite", "n": args.n, "seed": args.seed},
+        "generator": {
+            "module": "lucontrol_env.point_to_point_suite",
+            "n": args.n,
+            "seed": args.seed,
+        },
         "tables_sha256": sha,
         "command": _command(args),
         "settings": to_jsonable(settings),
