@@ -3,23 +3,69 @@
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 
-def _parse_hp(items: list[str]) -> dict:
+def _hp_value(value: Any) -> Any:
+    """A YAML value, with the numbers YAML 1.1 reads as text (``1e-4``, ``nan``) as floats."""
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            return value
+    if isinstance(value, list):
+        return [_hp_value(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _hp_value(v) for k, v in value.items()}
+    return value
+
+
+def parse_hp(items: list[str]) -> dict[str, Any]:
+    """``--hp`` overrides: ``KEY=VALUE`` (VALUE read as YAML, e.g. ``learning_rate=1e-4``,
+    ``policy_kwargs="dict(net_arch=[64, 64])"``) or a whole mapping, ``{"learning_rate": 1e-4}``
+    (JSON or YAML).
+
+    Raises:
+        ValueError: a malformed item, one naming a key twice, or a value that is not YAML.
+    """
+    import json
+
     import yaml
 
-    out = {}
+    out: dict[str, Any] = {}
+
+    def add(key: str, value: Any) -> None:
+        if key in out:
+            raise ValueError(f"--hp {key} is given twice; give each key once")
+        out[key] = _hp_value(value)
+
     for item in items:
+        text = item.strip()
+        if text.startswith("{"):
+            try:
+                mapping = json.loads(text)
+            except json.JSONDecodeError:
+                try:
+                    mapping = yaml.safe_load(text)
+                except yaml.YAMLError as exc:
+                    first = str(exc).splitlines()[0]
+                    raise ValueError(
+                        f"--hp {item!r} is not a JSON or YAML mapping ({first})"
+                    ) from None
+            if not isinstance(mapping, dict) or not all(isinstance(k, str) for k in mapping):
+                raise ValueError(f"--hp {item!r} must map names to values")
+            for key, value in mapping.items():
+                add(key, value)
+            continue
         key, sep, value = item.partition("=")
+        key = key.strip()
         if not sep or not key:
-            raise ValueError(f"--hp must look like KEY=VALUE; got {item!r}")
+            raise ValueError(f'--hp must look like KEY=VALUE or {{"KEY": VALUE}}; got {item!r}')
         try:
-            out[key.strip()] = yaml.safe_load(value)
+            add(key, yaml.safe_load(value))
         except yaml.YAMLError as exc:
             first = str(exc).splitlines()[0]
-            raise ValueError(
-                f"--hp {key.strip()}: {value!r} is not a YAML value ({first})"
-            ) from exc
+            raise ValueError(f"--hp {key}: {value!r} is not a YAML value ({first})") from None
     return out
 
 
@@ -28,13 +74,28 @@ def _train(args: argparse.Namespace) -> int:
         import stable_baselines3  # noqa: F401
     except ImportError as exc:
         raise ImportError("training needs the RL extra: pip install 'lucontrol[rl]'") from exc
+    from pathlib import Path
+
     import lucontrol_env
     from baselines.rl.config import TrainConfig
     from baselines.rl.train import train
+    from lucontrol_env.commands._common import MIN_CLI_CONTROL_DT_S
+    from lucontrol_env.commands._output import check_file_path
 
     for env_id in args.env.split(","):
         if env_id.strip() not in lucontrol_env.ENV_IDS:
             raise ValueError(f"unknown env {env_id!r}; allowed: {', '.join(lucontrol_env.ENV_IDS)}")
+    if not 0 <= args.seed < 2**32:
+        raise ValueError(f"--seed must be within [0, 2**32); got {args.seed}")
+    if args.verbose not in (0, 1, 2):
+        raise ValueError(f"--verbose must be 0, 1 or 2; got {args.verbose}")
+    if args.control_dt_s is not None and not MIN_CLI_CONTROL_DT_S <= args.control_dt_s <= 1.0:
+        raise ValueError(
+            f"--control-dt-s must be within [{MIN_CLI_CONTROL_DT_S:g}, 1] s; got {args.control_dt_s:g}"
+        )
+    if Path(args.out).exists() and not Path(args.out).is_dir():
+        raise ValueError(f"--out {args.out} is a file, not a folder")
+    check_file_path(str(Path(args.out) / "config.json"), "--out")
     cfg = TrainConfig(
         algo=args.algo,
         env_id=args.env,
@@ -53,7 +114,7 @@ def _train(args: argparse.Namespace) -> int:
         progress_bar=not args.no_progress,
         tensorboard=not args.no_tensorboard,
         verbose=args.verbose,
-        extra_hyperparams=_parse_hp(args.hp),
+        extra_hyperparams=parse_hp(args.hp),
     )
     result = train(cfg)
     print(
@@ -98,8 +159,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         help=docs["vectorization"],
     )  # fmt: skip
     p.add_argument(
-        "--hp", action="append", default=[], metavar="KEY=VALUE", help=docs["extra_hyperparams"]
-    )
+        "--hp", action="append", default=[], metavar="KEY=VALUE",
+        help="hyperparameter override, repeatable: KEY=VALUE with a YAML value "
+        "(learning_rate=1e-4, policy_kwargs='dict(net_arch=[64, 64])') or a mapping "
+        "('{\"learning_rate\": 1e-4}'); checked against the algorithm's arguments",
+    )  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-tensorboard", action="store_true", help="no TensorBoard logs")
     p.add_argument("--verbose", type=int, default=0, help=docs["verbose"])

@@ -109,6 +109,12 @@ def save_checkpoint(
         "model": f"ckpt_{steps}.zip",
     }
     atomic_write_bytes(save_dir / entry["model"], _model_bytes(model))
+    # The statistics (small) before the replay buffer (large): a run killed while the buffer is
+    # written leaves a model and its statistics that salvage_checkpoint can resume from.
+    vecnorm = model.get_vec_normalize_env()
+    if vecnorm is not None:
+        entry["vecnormalize"] = f"ckpt_{steps}_vecnormalize.pkl"
+        atomic_write_bytes(save_dir / entry["vecnormalize"], pickle.dumps(vecnorm))
     if getattr(model, "replay_buffer", None) is not None:
         entry["replay_buffer"] = f"ckpt_{steps}_replay_buffer.pkl"
         tmp = save_dir / f".{entry['replay_buffer']}.tmp"
@@ -118,11 +124,9 @@ def save_checkpoint(
         except BaseException:
             Path(tmp).unlink(missing_ok=True)
             raise
-    vecnorm = model.get_vec_normalize_env()
-    if vecnorm is not None:
-        entry["vecnormalize"] = f"ckpt_{steps}_vecnormalize.pkl"
-        atomic_write_bytes(save_dir / entry["vecnormalize"], pickle.dumps(vecnorm))
     atomic_write_text(save_dir / LATEST, json.dumps(entry, indent=2))
+    for stale in save_dir.glob(".*.tmp"):  # left by a run killed while writing
+        stale.unlink(missing_ok=True)
     _prune(save_dir, keep)
     return save_dir / entry["model"]
 
@@ -155,3 +159,36 @@ def latest_checkpoint(save_dir: str | Path) -> dict[str, Any] | None:
                 raise FileNotFoundError(f"checkpoint file {p} named in {path} is missing")
             out[key] = p
     return out
+
+
+def salvage_checkpoint(save_dir: str | Path, needs_vecnormalize: bool) -> dict[str, Any] | None:
+    """What a run killed during its first checkpoint left: the newest ``ckpt_N.zip`` (written
+    atomically, so complete) with its VecNormalize statistics if the run needs them, and its
+    replay buffer if that was finished; ``None`` if nothing usable is there. The entry says
+    ``"salvaged": True`` and lists what is missing under ``"missing"``.
+    """
+    save_dir = Path(save_dir)
+    steps = sorted(
+        (int(p.stem[5:]) for p in save_dir.glob("ckpt_*.zip") if p.stem[5:].isdigit()),
+        reverse=True,
+    )
+    for n in steps:
+        vecnorm = save_dir / f"ckpt_{n}_vecnormalize.pkl"
+        if needs_vecnormalize and not vecnorm.is_file():
+            continue
+        out: dict[str, Any] = {
+            "timesteps": n,
+            "wall_time_s": 0.0,
+            "model": save_dir / f"ckpt_{n}.zip",
+            "salvaged": True,
+            "missing": [],
+        }
+        if vecnorm.is_file():
+            out["vecnormalize"] = vecnorm
+        buffer = save_dir / f"ckpt_{n}_replay_buffer.pkl"
+        if buffer.is_file():
+            out["replay_buffer"] = buffer
+        elif (save_dir / f".{buffer.name}.tmp").exists():
+            out["missing"].append("replay buffer (its write was cut short)")
+        return out
+    return None

@@ -29,6 +29,8 @@ from __future__ import annotations
 
 import json
 import pickle
+import shutil
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,6 +40,7 @@ from baselines.rl.callbacks import (
     AtomicCheckpointCallback,
     EpisodeMetricsCallback,
     latest_checkpoint,
+    salvage_checkpoint,
     save_checkpoint,
 )
 from baselines.rl.config import TrainConfig
@@ -81,14 +84,32 @@ def algo_class(algo: str) -> type:
 
 
 def load_entry(cfg: TrainConfig) -> ZooEntry:
-    """The Zoo entry of ``cfg``'s (first) env id with ``cfg``'s overrides applied."""
+    """The Zoo entry of ``cfg``'s (first) env id with ``cfg``'s overrides applied, checked
+    (:mod:`baselines.rl.hp_checks`) before any work.
+
+    Raises:
+        ValueError: a broken file or entry, an unknown hyperparameter, a value of the wrong type or
+            out of range, or no training budget (neither ``n_timesteps`` nor ``total_timesteps``).
+    """
+    from baselines.rl.hp_checks import check_algo_kwargs
+
     entry = read_entry(cfg.hyperparams_path, cfg.env_ids[0])
     entry.update(cfg.extra_hyperparams)
     if cfg.n_envs is not None:
         entry["n_envs"] = int(cfg.n_envs)
+    env_kwargs = entry.get("env_kwargs") or {}
+    if not isinstance(env_kwargs, dict):
+        raise ValueError(f"env_kwargs must be a mapping of env arguments; got {env_kwargs!r}")
     if cfg.control_dt_s is not None:
-        entry["env_kwargs"] = {**(entry.get("env_kwargs") or {}), "control_dt_s": cfg.control_dt_s}
-    return split_entry(entry)
+        entry["env_kwargs"] = {**env_kwargs, "control_dt_s": cfg.control_dt_s}
+    zoo = split_entry(entry)
+    if zoo.n_timesteps <= 0 and not cfg.total_timesteps:
+        raise ValueError(
+            f"{cfg.hyperparams_path} gives no n_timesteps for {cfg.env_ids[0]}; add it or give the "
+            "budget with --timesteps N"
+        )
+    zoo.algo_kwargs = check_algo_kwargs(cfg.algo, algo_class(cfg.algo), zoo.algo_kwargs)
+    return zoo
 
 
 def _env_thunk(env_id: str, entry: ZooEntry, monitor_file: str | None):
@@ -185,9 +206,10 @@ def _normalized(venv: Any, entry: ZooEntry, stats_path: Path | None, training: b
     return env
 
 
-def find_run_dir(cfg: TrainConfig) -> Path:
+def find_run_dir(cfg: TrainConfig, needs_vecnormalize: bool = False) -> Path:
     """The run directory to resume: ``run_name`` if given, else the newest run of this
-    env/algo/seed under ``out_dir`` that has a checkpoint."""
+    env/algo/seed under ``out_dir`` that has a checkpoint (a complete one, or what a run killed
+    during its first checkpoint left, see :func:`salvage_checkpoint`)."""
     out = Path(cfg.out_dir)
     if cfg.run_name:
         candidates = [out / cfg.run_name]
@@ -199,6 +221,8 @@ def find_run_dir(cfg: TrainConfig) -> Path:
         )
     for run in candidates:
         if latest_checkpoint(run / "checkpoints") is not None:
+            return run
+        if salvage_checkpoint(run / "checkpoints", needs_vecnormalize) is not None:
             return run
     raise FileNotFoundError(
         f"nothing to resume: no run {cfg.run_name or cfg.run_prefix() + '__*'} with a checkpoint "
@@ -279,19 +303,37 @@ def train(cfg: TrainConfig) -> TrainResult:
     n_envs = entry.n_envs
 
     ckpt = None
+    fresh = False
     if cfg.resume:
-        run_dir = find_run_dir(cfg)
-        ckpt = latest_checkpoint(run_dir / "checkpoints")
+        run_dir = find_run_dir(cfg, needs_vecnormalize=entry.normalize is not None)
+        ckpt = latest_checkpoint(run_dir / "checkpoints") or salvage_checkpoint(
+            run_dir / "checkpoints", needs_vecnormalize=entry.normalize is not None
+        )
+        if ckpt and ckpt.get("salvaged"):
+            lost = list(ckpt["missing"])
+            if cfg.algo in ("sac", "td3") and "replay_buffer" not in ckpt and not lost:
+                lost.append("replay buffer")
+            sys.stderr.write(
+                f"resuming {run_dir.name} from {ckpt['model'].name}, the checkpoint the run was "
+                f"writing when it stopped" + (f"; lost: {', '.join(lost)}" if lost else "") + "\n"
+            )
     else:
         run_dir = Path(cfg.out_dir) / (cfg.run_name or cfg.default_run_name())
         if (run_dir / "checkpoints" / "latest.json").exists():
             raise ValueError(f"run {run_dir} exists already; pass --resume to continue it")
+        fresh = not run_dir.exists()
     run_dir.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(run_dir / "config.json", json.dumps(to_jsonable(cfg.to_dict()), indent=2))
-
-    venv = make_vec_env(cfg, entry, n_envs, cfg.seed, run_dir / "monitor")
-    venv = _normalized(venv, entry, ckpt.get("vecnormalize") if ckpt else None, training=True)
-    model = _build_model(cfg, entry, venv, run_dir, ckpt)
+    try:
+        atomic_write_text(run_dir / "config.json", json.dumps(to_jsonable(cfg.to_dict()), indent=2))
+        venv = make_vec_env(cfg, entry, n_envs, cfg.seed, run_dir / "monitor")
+        venv = _normalized(venv, entry, ckpt.get("vecnormalize") if ckpt else None, training=True)
+        model = _build_model(cfg, entry, venv, run_dir, ckpt)
+    except Exception as exc:
+        if fresh:  # a run that never started leaves no folder behind
+            shutil.rmtree(run_dir, ignore_errors=True)
+        if isinstance(exc, (TypeError, AssertionError)):  # SB3's own checks of its arguments
+            raise ValueError(f"{cfg.algo} refused its hyperparameters: {exc}") from exc
+        raise
     wall_before = float(ckpt["wall_time_s"]) if ckpt else 0.0
     ckpt_cb, callbacks = _callbacks(cfg, entry, run_dir, n_envs, wall_before)
 
@@ -312,6 +354,10 @@ def train(cfg: TrainConfig) -> TrainResult:
             int(model.num_timesteps),
             wall_time_s=ckpt_cb.wall_time_s,
         )
+        raise
+    except Exception:
+        if fresh and latest_checkpoint(run_dir / "checkpoints") is None:
+            shutil.rmtree(run_dir, ignore_errors=True)  # nothing of the run worth keeping
         raise
     wall = ckpt_cb.wall_time_s if remaining > 0 else wall_before
     save_checkpoint(model, run_dir / "checkpoints", int(model.num_timesteps), wall_time_s=wall)

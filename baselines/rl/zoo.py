@@ -46,12 +46,18 @@ class ZooEntry:
     raw: dict[str, Any] = field(default_factory=dict)
 
 
-def _literal(value: Any) -> Any:
+def _literal(value: Any, name: str = "value") -> Any:
     """Evaluate a Zoo string literal such as ``"dict(net_arch=[64, 64])"`` (dicts, lists, tuples,
-    numbers only)."""
+    numbers only); ValueError naming ``name`` if it is not one."""
     if not isinstance(value, str):
         return value
-    return eval(value, {"__builtins__": {}}, {"dict": dict, "list": list, "tuple": tuple})  # noqa: S307
+    try:
+        return eval(value, {"__builtins__": {}}, {"dict": dict, "list": list, "tuple": tuple})  # noqa: S307
+    except Exception as exc:  # noqa: BLE001 - any failure means the string is not such a literal
+        raise ValueError(
+            f"hyperparameter {name}: {value!r} is not a literal like dict(net_arch=[64, 64]) "
+            f"({type(exc).__name__}: {exc})"
+        ) from None
 
 
 def linear_schedule(initial: float):
@@ -73,11 +79,30 @@ def read_entry(path: str | Path, env_id: str) -> dict[str, Any]:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"hyperparameter file {path} does not exist")
-    data = yaml.safe_load(path.read_text()) or {}
-    if env_id in data:
-        return dict(data[env_id])
-    if "default" in data:
-        return dict(data["default"])
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as exc:
+        where = getattr(exc, "problem_mark", None)
+        line = f"line {where.line + 1}: " if where is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ValueError(
+            f"hyperparameter file {path} is not valid YAML ({line}{problem})"
+        ) from None
+    except UnicodeDecodeError:
+        raise ValueError(f"hyperparameter file {path} is not a text file") from None
+    if not isinstance(data, dict):
+        raise ValueError(
+            f"hyperparameter file {path} must map env ids to entries (RL Zoo format); got "
+            f"{str(data)[:40]!r}"
+        )
+    key = env_id if env_id in data else "default" if "default" in data else None
+    if key is not None:
+        if not isinstance(data[key], dict):
+            raise ValueError(
+                f"hyperparameter file {path}: entry {key!r} must be a mapping of hyperparameters; "
+                f"got {data[key]!r}"
+            )
+        return dict(data[key])
     raise ValueError(f"{path} has no hyperparameters for {env_id!r} (entries: {sorted(data)})")
 
 
@@ -85,12 +110,18 @@ def split_entry(entry: dict[str, Any], n_actions: int = 2) -> ZooEntry:
     """Split a Zoo mapping into a :class:`ZooEntry` (see the module docstring)."""
     hp = dict(entry)
     raw = dict(entry)
-    n_envs = int(hp.pop("n_envs", 1))
-    n_timesteps = int(float(hp.pop("n_timesteps")))
+    try:
+        n_envs = int(hp.pop("n_envs", 1))
+        # 0 when absent: the run's budget must then be given (--timesteps).
+        n_timesteps = int(float(hp.pop("n_timesteps", 0)))
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"n_envs and n_timesteps must be whole numbers ({exc})") from None
+    if n_envs < 1 or n_timesteps < 0:
+        raise ValueError(f"n_envs must be >= 1 and n_timesteps >= 1; got {n_envs}, {n_timesteps}")
     env_kwargs = dict(hp.pop("env_kwargs", {}) or {})
     normalize = hp.pop("normalize", False)
     if isinstance(normalize, str):
-        normalize = _literal(normalize)
+        normalize = _literal(normalize, "normalize")
     if normalize is True:
         normalize = {}
     normalize_kwargs = dict(normalize) if isinstance(normalize, dict) else None
@@ -99,16 +130,21 @@ def split_entry(entry: dict[str, Any], n_actions: int = 2) -> ZooEntry:
     for w in env_wrappers:
         if not isinstance(w, str):
             raise ValueError(f"env_wrapper entries must be dotted class names; got {w!r}")
-    monitor_kwargs = dict(_literal(hp.pop("monitor_kwargs", {})) or {})
+    monitor_kwargs = _literal(hp.pop("monitor_kwargs", {}), "monitor_kwargs") or {}
+    if not isinstance(monitor_kwargs, dict):
+        raise ValueError(f"hyperparameter monitor_kwargs must be a mapping; got {monitor_kwargs!r}")
     callback = hp.pop("callback", [])
     callbacks = [callback] if isinstance(callback, str) else list(callback or [])
     for key in ("policy_kwargs", "replay_buffer_kwargs"):
         if key in hp:
-            hp[key] = _literal(hp[key])
+            hp[key] = _literal(hp[key], key)
     for key in ("learning_rate", "clip_range"):
         value = hp.get(key)
         if isinstance(value, str) and value.startswith("lin_"):
-            hp[key] = linear_schedule(float(value[4:]))
+            try:
+                hp[key] = linear_schedule(float(value[4:]))
+            except ValueError:
+                raise ValueError(f"hyperparameter {key}: {value!r} is not lin_<number>") from None
     if "train_freq" in hp and isinstance(hp["train_freq"], list):
         hp["train_freq"] = tuple(hp["train_freq"])
     noise_type = hp.pop("noise_type", None)
@@ -116,8 +152,10 @@ def split_entry(entry: dict[str, Any], n_actions: int = 2) -> ZooEntry:
     if noise_type is not None:
         from stable_baselines3.common.noise import NormalActionNoise
 
-        if noise_type.strip() != "normal":
+        if not isinstance(noise_type, str) or noise_type.strip() != "normal":
             raise ValueError(f"only noise_type 'normal' is supported; got {noise_type!r}")
+        if not isinstance(noise_std, (int, float)) or not np.isfinite(noise_std) or noise_std < 0:
+            raise ValueError(f"noise_std must be a number >= 0; got {noise_std!r}")
         hp["action_noise"] = NormalActionNoise(
             mean=np.zeros(n_actions), sigma=float(noise_std) * np.ones(n_actions)
         )
