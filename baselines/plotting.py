@@ -61,6 +61,6 @@ def plot_flights(
     import io
 
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
+    fig.savefig(buf, format=Path(path).suffix.lstrip(".").lower() or "png", dpi=110)
     plt.close(fig)
     return atomic_write_bytes(path, buf.getvalue())

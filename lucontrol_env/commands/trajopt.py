@@ -8,11 +8,12 @@ import os
 import sys
 import time
 from collections.abc import Iterator
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from lucontrol_env.commands._common import print_json
+from lucontrol_env.commands._common import print_human, print_json
 
 _DEG = 180.0 / np.pi
 
@@ -138,9 +139,38 @@ def plot_climb(reference: Any, path: str) -> None:
     import io
 
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
+    fig.savefig(buf, format=Path(path).suffix.lstrip(".").lower() or "png", dpi=110)
     plt.close(fig)
     atomic_write_bytes(path, buf.getvalue())
+
+
+#: Collocation intervals ``--intervals`` accepts.
+INTERVALS_RANGE = (10, 1000)
+
+
+def _check_arguments(args: argparse.Namespace) -> None:
+    """Every option's range and the output files, before the optimiser runs."""
+    from lucontrol_env.airframe import load_airframe
+    from lucontrol_env.commands._output import check_figure_path, check_file_path
+
+    if args.problem == "climb":
+        if not (5000.0 <= args.target_altitude_ft <= 55000.0):  # also NaN
+            raise ValueError(
+                f"--target-altitude-ft must be within [5000, 55000]; got {args.target_altitude_ft:g}"
+            )
+        af = load_airframe()
+        if not af.throttle_min_deg < args.throttle_max_deg <= af.throttle_max_deg:
+            raise ValueError(
+                f"--throttle-max-deg must be within ({af.throttle_min_deg:g}, "
+                f"{af.throttle_max_deg:g}] (idle to full afterburner); got {args.throttle_max_deg:g}"
+            )
+        lo, hi = INTERVALS_RANGE
+        if not lo <= args.intervals <= hi:
+            raise ValueError(f"--intervals must be within [{lo}, {hi}]; got {args.intervals}")
+        if args.out is not None:
+            check_file_path(args.out, "--out")
+    if args.plot is not None:
+        check_figure_path(args.plot, "--plot")
 
 
 def _trajopt(args: argparse.Namespace) -> int:
@@ -150,6 +180,7 @@ def _trajopt(args: argparse.Namespace) -> int:
         raise ImportError(
             "trajectory optimisation needs CasADi: pip install 'lucontrol[trajopt]'"
         ) from exc
+    _check_arguments(args)
     if args.problem == "bryson-f4":
         from lucontrol_env.trajopt import solve_bryson_f4
 
@@ -170,8 +201,6 @@ def _trajopt(args: argparse.Namespace) -> int:
         from lucontrol_env.climb_data import CLIMB_FILE, build_climb_reference, save_climb_reference
         from lucontrol_env.trajopt.climb import solve_min_time_climb
 
-        if not (5000.0 <= args.target_altitude_ft <= 55000.0):
-            raise ValueError("--target-altitude-ft must be within [5000, 55000]")
         start = time.perf_counter()
         airframe = load_airframe()
         with _stdout_to_stderr():
@@ -224,8 +253,7 @@ def _trajopt(args: argparse.Namespace) -> int:
     if args.json:
         print_json(out)
     else:
-        for k, v in out.items():
-            print(f"{k:>28}: {v}")
+        print_human(out, width=28)
     return 0
 
 
@@ -234,12 +262,29 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "trajopt", help="regenerate the minimum-time-climb reference (or the F-4 check)"
     )
-    p.add_argument("--problem", choices=("climb", "bryson-f4"), default="climb")
-    p.add_argument("--target-altitude-ft", type=float, default=50000.0)
-    p.add_argument("--throttle-max-deg", type=float, default=127.0, help="reference throttle bound")
-    p.add_argument("--intervals", type=int, default=80, help="collocation intervals")
+    p.add_argument(
+        "--problem", choices=("climb", "bryson-f4"), default="climb", help="which problem to solve"
+    )
+    p.add_argument(
+        "--target-altitude-ft",
+        type=float,
+        default=50000.0,
+        help="final altitude, ft, in [5000, 55000]",
+    )
+    p.add_argument(
+        "--throttle-max-deg",
+        type=float,
+        default=127.0,
+        help="reference throttle bound, deg, above idle and at most full afterburner",
+    )
+    p.add_argument("--intervals", type=int, default=80, help="collocation intervals, in [10, 1000]")
     p.add_argument("--out", default=None, help="reference file (default: the shipped one)")
-    p.add_argument("--plot", default=None, metavar="FILE", help="PNG of the path and controls")
+    p.add_argument(
+        "--plot",
+        default=None,
+        metavar="FILE",
+        help="image of the path and controls (.png, .pdf, .svg)",
+    )
     p.add_argument("--quiet", action="store_true", help="no IPOPT log")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_trajopt)
