@@ -80,12 +80,29 @@ class SB3Policy:
         self.path = path
         self.normalization = normalization
         self.metadata = metadata
-        dt = metadata.get("control_dt_s", (metadata.get("env_kwargs") or {}).get("control_dt_s"))
+        env_kwargs = metadata.get("env_kwargs") or {}
+        dt = metadata.get(
+            "control_dt_s", env_kwargs.get("control_dt_s") if isinstance(env_kwargs, dict) else None
+        )
+        if dt is not None and (
+            isinstance(dt, bool) or not isinstance(dt, (int, float)) or not 0 < dt <= 1
+        ):
+            raise ValueError(
+                f"{path}: control_dt_s in its metadata must be in (0, 1] s; got {dt!r}"
+            )
         self.control_dt_s: float | None = float(dt) if dt is not None else None
         transform = metadata.get("action_transform")
-        if transform is not None and transform.get("kind") != "incremental":
-            raise ValueError(f"{path}: unknown action_transform {transform!r} in its metadata")
-        self.increment_gain: float | None = float(transform["gain"]) if transform else None
+        if transform is not None and (
+            not isinstance(transform, dict) or transform.get("kind") != "incremental"
+        ):
+            raise ValueError(
+                f"{path}: unknown action_transform {transform!r} in its metadata; allowed: "
+                'null or {"kind": "incremental", "gain": g}'
+            )
+        gain = transform.get("gain") if transform else None
+        if transform and (isinstance(gain, bool) or not isinstance(gain, (int, float))):
+            raise ValueError(f"{path}: action_transform gain must be a number; got {gain!r}")
+        self.increment_gain: float | None = float(gain) if transform else None
 
     def predict(
         self,
@@ -146,6 +163,11 @@ def _read_zip(path: Path) -> tuple[dict[str, Any], str | None]:
         raise ValueError(f"{path} is truncated or corrupt ({exc})") from exc
     except json.JSONDecodeError as exc:
         raise ValueError(f"{path} is corrupt: its 'data' entry is not JSON ({exc})") from exc
+    if not isinstance(data, dict):
+        raise ValueError(
+            f"{path} is not a Stable-Baselines3 model: its 'data' entry is a JSON "
+            f"{type(data).__name__}, not an object"
+        )
     return data, version
 
 
@@ -214,6 +236,13 @@ def load_sb3_policy(path: str | Path, device: str = "cpu") -> SB3Policy:
             metadata = json.loads(meta_path.read_text())
         except json.JSONDecodeError as exc:
             raise ValueError(f"{meta_path} is not valid JSON ({exc})") from exc
+        except UnicodeDecodeError:
+            raise ValueError(f"{meta_path} is not a text file") from None
+        if not isinstance(metadata, dict):
+            raise ValueError(
+                f"{meta_path} must hold a JSON object of metadata (algo, control_dt_s, ...); got a "
+                f"JSON {type(metadata).__name__}"
+            )
     if saved and saved.split(".")[0] != installed.split(".")[0]:
         raise ValueError(
             f"{path} was saved with Stable-Baselines3 {saved}; installed is {installed} "
