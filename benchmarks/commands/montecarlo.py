@@ -100,7 +100,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="N randomised climbs of a Lu controller in one batched env (paper's ranges)",
     )
     p.add_argument("--n", type=_positive_int, default=10_000, help="flights (default 10,000)")
-    p.add_argument("--policy", default="lu3", choices=POLICIES)
+    p.add_argument("--policy", default="lu3", choices=POLICIES, help="Lu controller to fly")
     p.add_argument("--seed", type=int, default=0, help="seed of the random starts")
     p.add_argument(
         "--out",
