@@ -9,6 +9,21 @@ trained with VecNormalize, ``<name>_vecnormalize.pkl``) registers ``<name>``; th
     from baselines.registry import make_policy
     policy = make_policy("ppo-climb", "LuClimb-v0")
     env = gym.make("LuClimb-v0", control_dt_s=policy.control_dt_s)
+
+The same files load the Stable-Baselines3 way: the metadata's ``sb3_env`` (:func:`sb3_env`) is the
+registered id and keyword arguments of the agent's own env (the ``Lu...Incremental-v0`` variant
+with the agent's gain for agents trained on incremental actions, and its control interval)::
+
+    import json
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    meta = json.load(open("baselines/pretrained/ppo-climb-s0.json"))
+    venv = make_vec_env(meta["sb3_env"]["env_id"], env_kwargs=meta["sb3_env"]["env_kwargs"])
+    venv = VecNormalize.load("baselines/pretrained/ppo-climb-s0_vecnormalize.pkl", venv)
+    venv.training, venv.norm_reward = False, False
+    model = PPO.load("baselines/pretrained/ppo-climb-s0.zip")
 """
 
 from __future__ import annotations
@@ -23,6 +38,35 @@ from baselines.registry import POLICIES
 PRETRAINED_DIR = Path(__file__).resolve().parent / "pretrained"
 
 
+def sb3_env(meta: dict[str, Any], env_id: str | None = None) -> dict[str, Any]:
+    """The env an agent acts in, from its metadata: ``{"env_id": ..., "env_kwargs": ...}`` for
+    ``gym.make`` / SB3's ``make_vec_env``.
+
+    An agent trained behind the incremental action map (``action_transform: {"kind":
+    "incremental", "gain": g}``) acts in ``<Name>Incremental-v0`` with ``increment_gain = g``;
+    every agent flies at its own control interval (``control_dt_s``). Training-only arguments
+    (randomisation, the training reward) are not part of it.
+
+    Args:
+        meta: The metadata JSON beside the model.
+        env_id: The plain env id (default: the one it was trained on, ``meta["env_id"]``).
+    """
+    from lucontrol_env.registration import incremental_env_id
+
+    base = env_id or meta["env_id"]
+    kwargs: dict[str, Any] = {}
+    dt = meta.get("control_dt_s", (meta.get("env_kwargs") or {}).get("control_dt_s"))
+    if dt is not None:
+        kwargs["control_dt_s"] = float(dt)
+    transform = meta.get("action_transform")
+    if transform:
+        if transform.get("kind") != "incremental":
+            raise ValueError(f"unknown action_transform {transform!r} in the metadata")
+        kwargs["increment_gain"] = float(transform["gain"])
+        base = incremental_env_id(base)
+    return {"env_id": base, "env_kwargs": kwargs}
+
+
 @lru_cache(maxsize=1)
 def _catalogue() -> dict[str, dict[str, Any]]:
     """name (and alias) -> metadata with ``path``; models without a zip are skipped."""
@@ -33,7 +77,15 @@ def _catalogue() -> dict[str, dict[str, Any]]:
             continue
         meta = json.loads(meta_path.read_text())
         name = meta.get("name", meta_path.stem)
-        entry = {**meta, "name": name, "path": str(zip_path), "alias_of": None}
+        stats = zip_path.with_name(zip_path.stem + "_vecnormalize.pkl")
+        entry = {
+            **meta,
+            "name": name,
+            "path": str(zip_path),
+            "vecnormalize": str(stats) if stats.is_file() else None,
+            "sb3_env": meta.get("sb3_env") or sb3_env(meta),
+            "alias_of": None,
+        }
         out[name] = entry
         for alias in meta.get("aliases", []):
             out[alias] = {**entry, "alias_of": name}

@@ -105,19 +105,21 @@ class ArrayTable:
                 self.set(slot, array)
 
 
-@njit(cache=True)
+# One explicit signature each: callers pass literal slot numbers, which would otherwise compile one
+# specialisation per slot.
+@njit("float64[::1](int64[:, ::1], int64)", cache=True)
 def view1(t: np.ndarray, slot: int) -> np.ndarray:
     """The 1-D array of an :class:`ArrayTable` slot."""
     return carray(_float64_pointer(t[slot, 0]), (t[slot, 1],))
 
 
-@njit(cache=True)
+@njit("float64[:, ::1](int64[:, ::1], int64)", cache=True)
 def view2(t: np.ndarray, slot: int) -> np.ndarray:
     """The 2-D array of an :class:`ArrayTable` slot."""
     return carray(_float64_pointer(t[slot, 0]), (t[slot, 1], t[slot, 2]))
 
 
-@njit(cache=True)
+@njit("float64[:, :, ::1](int64[:, ::1], int64)", cache=True)
 def view3(t: np.ndarray, slot: int) -> np.ndarray:
     """The 3-D array of an :class:`ArrayTable` slot."""
     return carray(_float64_pointer(t[slot, 0]), (t[slot, 1], t[slot, 2], t[slot, 3]))

@@ -4,7 +4,13 @@ from __future__ import annotations
 
 import argparse
 
-from lucontrol_env.commands._common import add_scenario_arguments, print_json, scenario_kwargs
+from lucontrol_env.commands._common import (
+    add_scenario_arguments,
+    print_human,
+    print_json,
+    scenario_kwargs,
+)
+from lucontrol_env.commands._output import check_figure_path
 
 
 def _fly(args: argparse.Namespace) -> int:
@@ -18,16 +24,30 @@ def _fly(args: argparse.Namespace) -> int:
         raise ValueError(
             f"unknown env {args.env_id!r}; allowed: {', '.join(lucontrol_env.ENV_IDS)}"
         )
-    if args.seed < 0:
-        raise ValueError(f"--seed must be a non-negative integer; got {args.seed}")
+    if not 0 <= args.seed < 2**32:
+        raise ValueError(f"--seed must be within [0, 2**32); got {args.seed}")
+    if args.plot is not None:
+        check_figure_path(args.plot, "--plot")
     kwargs = scenario_kwargs(args)
     try:
         env = gym.make(args.env_id, **kwargs)
+        policy = make_policy(args.policy, args.env_id, env)
+        # A policy flies at its own control interval (an agent at the one it was trained at)
+        # unless --control-dt-s says otherwise.
+        own_dt = getattr(policy, "control_dt_s", None)
+        if "control_dt_s" not in kwargs and own_dt and own_dt != env.unwrapped.control_dt_s:
+            env = gym.make(args.env_id, **kwargs, control_dt_s=float(own_dt))
+            policy = make_policy(args.policy, args.env_id, env)
     except TypeError as exc:
         raise ValueError(f"bad argument for {args.env_id}: {exc}") from exc
-    policy = make_policy(args.policy, args.env_id, env)
     record = fly(env, policy, seed=args.seed)
-    out = {"env_id": args.env_id, "policy": args.policy, "seed": args.seed, **record.metrics}
+    out = {
+        "env_id": args.env_id,
+        "policy": args.policy,
+        "seed": args.seed,
+        "control_dt_s": env.unwrapped.control_dt_s,
+        **record.metrics,
+    }
     if args.plot:
         from baselines.plotting import plot_flights
 
@@ -36,8 +56,7 @@ def _fly(args: argparse.Namespace) -> int:
     if args.json:
         print_json(out)
     else:
-        for key, value in out.items():
-            print(f"{key:>24}: {value}")
+        print_human(out, width=24)
     return 0
 
 
@@ -46,8 +65,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("fly", help="fly one episode with a policy and print its metrics")
     p.add_argument("env_id", help="e.g. LuClimb-v0, LuChallenge1-v0")
     p.add_argument("--policy", required=True, help="policy name, module:object, or SB3 .zip")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="seed of the episode (its randomisation)")
     add_scenario_arguments(p)
-    p.add_argument("--plot", default=None, metavar="FILE", help="write a PNG of the flight")
+    p.add_argument(
+        "--plot",
+        default=None,
+        metavar="FILE",
+        help="write an image of the flight (.png, .pdf, .svg)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_fly)

@@ -4,7 +4,8 @@
 
 writes ``NAME.zip``, ``NAME_vecnormalize.pkl`` (if any) and ``NAME.json``: the run's ``model.json``
 (command, seed, timesteps, wall time, library versions, env kwargs, hyperparameters) plus
-``name``, ``aliases``, ``group`` and ``eval``: the shipped files flown (through
+``name``, ``aliases``, ``group``, ``sb3_env`` (the id and kwargs of the agent's own env, see
+:func:`baselines.pretrained.sb3_env`) and ``eval``: the shipped files flown (through
 :func:`baselines.sb3_loading.load_sb3_policy`, as users will) on the nominal case of each env it was
 trained on and on ``n_mc`` seeded random combined perturbations of it.
 """
@@ -19,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from baselines.pretrained import sb3_env
 from lucontrol_env.commands._common import atomic_write_text, to_jsonable
 
 PRETRAINED_DIR = Path(__file__).resolve().parents[1] / "pretrained"
@@ -68,6 +70,7 @@ def ship_run(
         shutil.copyfile(stats, dest / f"{name}_vecnormalize.pkl")
     meta.update(name=name, aliases=list(aliases), group=group, run_name=run.name)
     meta.pop("config", None)
+    meta["sb3_env"] = sb3_env(meta)
     meta_path = dest / f"{name}.json"
     atomic_write_text(meta_path, json.dumps(to_jsonable(meta), indent=2))
     meta["eval"] = evaluate_shipped(zip_path, meta.get("env_ids") or [meta["env_id"]], n_mc, seed)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import inspect
-from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -47,15 +46,26 @@ def _scenario_options() -> tuple[str, ...]:
     return tuple(name for name in params if name not in ("self", "reference"))
 
 
+class UnknownArgumentError(TypeError, ValueError):
+    """An env was given a keyword argument it does not take.
+
+    A ``TypeError``, as Python raises for an unexpected keyword (TorchRL's ``GymEnv`` drops its
+    optional arguments on it), and a ``ValueError``, as every other bad env argument.
+    """
+
+
 def _check_options(
     env_name: str, kwargs: dict[str, Any], task_args: tuple[str, ...] = ()
 ) -> Airframe:
-    """Refuse unknown keyword arguments (ValueError listing the allowed ones); return the airframe."""
+    """Refuse unknown keyword arguments (:class:`UnknownArgumentError` listing the allowed ones);
+    return the airframe."""
     allowed = _scenario_options()
     unknown = sorted(set(kwargs) - set(allowed))
     if unknown:
-        raise ValueError(
-            f"unknown argument(s) {unknown} for {env_name}; allowed: {sorted(task_args + allowed)}"
+        raise UnknownArgumentError(
+            f"unknown argument(s) {unknown} for {env_name}; allowed: {sorted(task_args + allowed)} "
+            # Python's own wording, which TorchRL's GymEnv looks for to drop its optional arguments
+            f"({env_name} got an unexpected keyword argument {unknown[0]!r})"
         )
     airframe = kwargs.get("airframe")
     if airframe is None:
@@ -85,16 +95,38 @@ def _check_task(params: dict[str, float]) -> dict[str, float]:
     return clean
 
 
-@lru_cache(maxsize=64)
-def _trim(altitude_ft: float, mach: float, tables_sha256: str) -> tuple[float, float, float, float]:
+_TRIM_CACHE: dict[tuple, tuple[float, float, float, float]] = {}
+_TRIM_CACHE_SIZE = 256
+
+
+def _trim(airframe: Airframe, altitude_ft: float, mach: float) -> tuple[float, float, float, float]:
+    """Level trim of ``airframe`` at the point, cached by the tables' hash and the limits.
+
+    Returns:
+        ``(alpha_deg, theta_deg, stabilator_deg, throttle_deg)``.
+
+    Raises:
+        ValueError: If the airframe has no level trim there.
+    """
     from lucontrol_env.trim import solve_trim
 
-    result = solve_trim(load_airframe(), altitude_ft, mach)
-    if not result.feasible:
-        raise ValueError(
-            f"no trimmed level flight at {altitude_ft:g} ft, Mach {mach:g}: {result.message}"
-        )
-    return result.alpha_deg, result.theta_deg, result.stabilator_deg, result.throttle_deg
+    key = (
+        altitude_ft, mach, airframe.tables_sha256, airframe.weight_lbf, airframe.wing_area_ft2,
+        airframe.stabilator_min_deg, airframe.stabilator_max_deg, airframe.throttle_min_deg,
+        airframe.throttle_max_deg,
+    )  # fmt: skip
+    if key not in _TRIM_CACHE:
+        result = solve_trim(airframe, altitude_ft, mach)
+        if not result.feasible:
+            raise ValueError(
+                f"no trimmed level flight at {altitude_ft:g} ft, Mach {mach:g}: {result.message}"
+            )
+        if len(_TRIM_CACHE) >= _TRIM_CACHE_SIZE:
+            _TRIM_CACHE.pop(next(iter(_TRIM_CACHE)))
+        _TRIM_CACHE[key] = (
+            result.alpha_deg, result.theta_deg, result.stabilator_deg, result.throttle_deg
+        )  # fmt: skip
+    return _TRIM_CACHE[key]
 
 
 def build_point_to_point(
@@ -109,8 +141,8 @@ def build_point_to_point(
     when the Mach numbers agree); altitude from ``h0`` to ``hf`` with ``tau_h_s``.
     """
     p = _check_task(task)
-    a0, th0, stab0, thr0 = _trim(p["h0_ft"], p["mach0"], airframe.tables_sha256)
-    _, thf, _, _ = _trim(p["hf_ft"], p["machf"], airframe.tables_sha256)
+    a0, th0, stab0, thr0 = _trim(airframe, p["h0_ft"], p["mach0"])
+    _, thf, _, _ = _trim(airframe, p["hf_ft"], p["machf"])
     v0 = p["mach0"] * float(speed_of_sound_fps(p["h0_ft"]))
     vf = p["machf"] * float(speed_of_sound_fps(p["hf_ft"])) if p["machf"] != p["mach0"] else v0
     return point_to_point_reference(

@@ -1,0 +1,98 @@
+"""The incremental action map and the ``Lu...Incremental-v0`` ids built with it.
+
+:class:`IncrementalAction` is the action map the shipped agents were trained with; the ids
+``Lu...Incremental-v0`` (:func:`make_incremental_env`) build an env with it, so an agent's own env
+is ``gym.make(id, control_dt_s=..., increment_gain=...)``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+#: Largest change of the env action per step under :class:`IncrementalAction` (full-scale units).
+INCREMENT_GAIN = 0.2
+_PREV = slice(36, 38)
+
+#: ``reason`` in the episode metrics of an episode cut by ``max_episode_steps`` (vector env).
+TIME_LIMIT_REASON = "max_episode_steps reached"
+
+
+def incremental_to_env_action(
+    observation: np.ndarray, action: np.ndarray, gain: float = INCREMENT_GAIN
+) -> np.ndarray:
+    """The env action of an incremental action: ``a_env = clip(a_prev + gain * clip(a, -1, 1),
+    -1, 1)``, with ``a_prev`` the previous env action read from the observation (entries 36:38).
+    Works on single observations (40,) and batches (N, 40)."""
+    obs = np.asarray(observation, dtype=np.float32)
+    a = np.clip(np.asarray(action, dtype=np.float32), -1.0, 1.0)
+    prev = obs[..., _PREV]
+    return np.clip(prev + np.float32(gain) * a.reshape(prev.shape), -1.0, 1.0).astype(np.float32)
+
+
+class IncrementalAction(gym.Wrapper):
+    """The agent moves the controls instead of setting them: its action in [-1, 1]^2 is a change of
+    the env action (:func:`incremental_to_env_action`, at most ``gain`` of full scale per step;
+    at the default 0.2: 4 deg of stabilator and 11.5 deg of throttle per step).
+
+    Every episode starts at the reference's initial (trim) control, so the zero action holds trim
+    and exploration starts from a flyable aircraft, where an absolute action of zero would command
+    mid-range throttle (77.5 deg) and accelerate the aircraft away from every reference. A policy
+    trained so needs the same map at inference; :mod:`baselines.sb3_loading` applies it when the
+    model's metadata records ``action_transform``.
+
+    Args:
+        env: The env to wrap.
+        gain: Largest change of the env action per step, in (0, 2].
+    """
+
+    def __init__(self, env: gym.Env, gain: float = INCREMENT_GAIN) -> None:
+        super().__init__(env)
+        g = _gain(gain)
+        self.gain = g
+        self._obs: np.ndarray | None = None
+
+    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
+        obs, info = self.env.reset(**kwargs)
+        self._obs = obs
+        return obs, info
+
+    def step(self, action: Any) -> tuple[Any, Any, bool, bool, dict[str, Any]]:
+        if self._obs is None:
+            raise RuntimeError("call reset() before step()")
+        env_action = incremental_to_env_action(self._obs, action, self.gain)
+        obs, reward, terminated, truncated, info = self.env.step(env_action)
+        self._obs = obs
+        return obs, reward, terminated, truncated, info
+
+
+def _gain(gain: Any) -> float:
+    try:
+        g = float(gain)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"increment_gain must be a number in (0, 2]; got {gain!r}") from exc
+    if not (np.isfinite(g) and 0.0 < g <= 2.0):
+        raise ValueError(f"increment_gain must be in (0, 2]; got {gain!r}")
+    return g
+
+
+def make_incremental_env(
+    base_id: str, increment_gain: float = INCREMENT_GAIN, **kwargs: Any
+) -> gym.Env:
+    """Entry point of the ``Lu...Incremental-v0`` ids: ``base_id``'s env behind
+    :class:`IncrementalAction` with gain ``increment_gain``.
+
+    Args:
+        base_id: The registered id of the plain env (``LuClimb-v0``, ...).
+        increment_gain: Largest change of the env action per step, in (0, 2].
+        **kwargs: The plain env's arguments (``control_dt_s``, ``randomisation``, ...).
+    """
+    from gymnasium.envs.registration import load_env_creator
+
+    gain = _gain(increment_gain)
+    spec = gym.spec(base_id)
+    entry = spec.entry_point
+    creator: Any = load_env_creator(entry) if isinstance(entry, str) else entry
+    return IncrementalAction(creator(**{**spec.kwargs, **kwargs}), gain)
