@@ -55,8 +55,8 @@ def test_final_time_is_a_fast_climb(climb):
 @pytest.mark.xfail(
     strict=True,
     reason=(
-        "the issue asks for 80-200 s; the paper's airframe (68,000 lbf static at 45,000 lb, T/W "
-        "1.51) climbs in 59.4 s; with the F-15A's 47,600 lbf the same solve gives 89 s "
+        "the 80-200 s sanity range: the paper's airframe (68,000 lbf static at 45,000 lb, T/W "
+        "1.51) climbs in 65.9 s; with the F-15A's 47,600 lbf the same solve lands in the range "
         "(test_climb_time_with_f15a_thrust, benchmarks/climb_thrust.py)"
     ),
 )
