@@ -232,7 +232,9 @@ class NMPCPolicy:
         return (action[0] if single else action), state
 
     def __repr__(self) -> str:
-        return f"{type(self).__name__}(horizon={self.node_time_s[-1]:.2f} s in {self.horizon_s.size})"
+        return (
+            f"{type(self).__name__}(horizon={self.node_time_s[-1]:.2f} s in {self.horizon_s.size})"
+        )
 
 
 class _Row:

@@ -103,8 +103,10 @@ def point_to_point_tasks(n: int = DEFAULT_SIZE, seed: int = DEFAULT_SEED) -> lis
         kind = KINDS[len(tasks) % len(KINDS)]
         for _ in range(200):
             task = _draw(rng, kind)
-            if _inside(task) and _trimmable(task["h0_ft"], task["mach0"]) and _trimmable(
-                task["hf_ft"], task["machf"]
+            if (
+                _inside(task)
+                and _trimmable(task["h0_ft"], task["mach0"])
+                and _trimmable(task["hf_ft"], task["machf"])
             ):
                 break
         else:

@@ -63,7 +63,9 @@ def _oracle(args: argparse.Namespace) -> int:
     if not 4 <= args.intervals <= 5000:
         raise ValueError(f"--intervals must be within [4, 5000]; got {args.intervals}")
     if args.coarse_intervals is not None and not 4 <= args.coarse_intervals <= 5000:
-        raise ValueError(f"--coarse-intervals must be within [4, 5000]; got {args.coarse_intervals}")
+        raise ValueError(
+            f"--coarse-intervals must be within [4, 5000]; got {args.coarse_intervals}"
+        )
     mach_limit: float | None
     if args.mach_limit.strip().lower() == "none":
         mach_limit = None
@@ -71,7 +73,9 @@ def _oracle(args: argparse.Namespace) -> int:
         try:
             mach_limit = float(args.mach_limit)
         except ValueError as exc:
-            raise ValueError(f"--mach-limit must be a positive number or 'none'; got {args.mach_limit!r}") from exc
+            raise ValueError(
+                f"--mach-limit must be a positive number or 'none'; got {args.mach_limit!r}"
+            ) from exc
         if not (mach_limit > 0.0 and mach_limit < 1.0):
             raise ValueError(f"--mach-limit must be in (0, 1) or 'none'; got {args.mach_limit!r}")
     kwargs = oracle_env_kwargs(args.env_arg, args.perturb)
@@ -113,7 +117,9 @@ def _oracle(args: argparse.Namespace) -> int:
         for key in ("E_max_ft", "E_bar_ft", "max_mach_error", "challenge_limits_attainable"):
             print(f"{key:>28}: {result[key]}")
         print(f"{'optimiser E_max_ft':>28}: {result['optimiser']['E_max_ft']}")
-        print(f"{'bound set at (s)':>28}: {result['bound_set']['replay']['time_of_largest_error_s']}")
+        print(
+            f"{'bound set at (s)':>28}: {result['bound_set']['replay']['time_of_largest_error_s']}"
+        )
         print(f"{'optimiser wall time (s)':>28}: {result['optimiser']['wall_time_s']:.1f}")
     return 0
 
@@ -136,9 +142,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--intervals", type=int, default=300, help="collocation intervals (default 300)")
     p.add_argument("--coarse-intervals", type=int, default=60,
                    help="intervals of the first, coarse solve (default 60)")  # fmt: skip
-    p.add_argument("--mach-limit", default="0.01", help="Mach error limit, or 'none' (default 0.01)")
+    p.add_argument(
+        "--mach-limit", default="0.01", help="Mach error limit, or 'none' (default 0.01)"
+    )
     p.add_argument("--out", default=None, metavar="FILE", help="also write the JSON to FILE")
     p.add_argument("--plot", default=None, metavar="FILE", help="PNG of the optimal flight")
-    p.add_argument("--progress", action="store_true", help="show IPOPT's log (on stderr with --json)")
+    p.add_argument(
+        "--progress", action="store_true", help="show IPOPT's log (on stderr with --json)"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_oracle)

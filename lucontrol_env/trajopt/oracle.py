@@ -77,7 +77,9 @@ class OracleSettings:
 
     def __post_init__(self) -> None:
         if not (isinstance(self.n_intervals, int) and 4 <= self.n_intervals <= 5000):
-            raise ValueError(f"n_intervals must be an integer in [4, 5000]; got {self.n_intervals!r}")
+            raise ValueError(
+                f"n_intervals must be an integer in [4, 5000]; got {self.n_intervals!r}"
+            )
         if not (np.isfinite(self.grading) and 0.0 <= self.grading <= 10.0):
             raise ValueError(f"grading must be within [0, 10]; got {self.grading!r}")
         if self.mach_limit is not None and not (
@@ -247,7 +249,13 @@ def solve_oracle(
         ca.vec(zk1 - zk - hh * (fk + 4.0 * fm + fk1) / 6.0),
     ]
     e_h = (x_off[IH] + x_sc[IH] * Z[IH, :] - ca.DM(h_ref).T) / 10.0  # units of 10 ft
-    g = [*defects, ca.vec(e_h - zeta), ca.vec(-e_h - zeta), ca.vec(slack - e_h), ca.vec(slack + e_h)]
+    g = [
+        *defects,
+        ca.vec(e_h - zeta),
+        ca.vec(-e_h - zeta),
+        ca.vec(slack - e_h),
+        ca.vec(slack + e_h),
+    ]
     n_def = 12 * n
     ubg = [np.zeros(n_def), np.zeros(2 * n_pts), np.full(2 * n_pts, np.inf)]
     lbg = [np.zeros(n_def), np.full(2 * n_pts, -np.inf), np.zeros(2 * n_pts)]

@@ -32,7 +32,9 @@ Q_SIGMA = np.array([2.0, 1.0 * _DEG, 1.0 * _DEG, 2.0 * _DEG, 2.0])
 R_SIGMA = np.array([2.0 * _DEG, 10.0])
 
 
-def nominal_path(solution: OracleSolution, dt_s: float, n_steps: int) -> tuple[np.ndarray, np.ndarray]:
+def nominal_path(
+    solution: OracleSolution, dt_s: float, n_steps: int
+) -> tuple[np.ndarray, np.ndarray]:
     """``x*(t_j)`` (linear interpolation of the collocation points) and the held commands
     ``u*(t_j + dt / 2)``, ``j = 0 .. n_steps - 1``."""
     t = np.arange(n_steps) * dt_s
@@ -85,7 +87,11 @@ def replay(env: Any, solution: OracleSolution, feedback: bool = True) -> dict[st
     dt, n_steps = base.control_dt_s, base.max_episode_steps
     x_nom, u_nom = nominal_path(solution, dt, n_steps)
     lo, hi = base.airframe.control_lower, base.airframe.control_upper
-    gains = tracking_gains(base.airframe.arrays, x_nom, u_nom, dt, base.n_substeps) if feedback else None
+    gains = (
+        tracking_gains(base.airframe.arrays, x_nom, u_nom, dt, base.n_substeps)
+        if feedback
+        else None
+    )
     times, alt, err = [0.0], [base.state[IH]], [base.state[IH] - base.reference.at(0.0)[0][IH]]
     largest = np.zeros(2)
     info: dict[str, Any] = {}
@@ -171,7 +177,7 @@ def run_oracle(
     from lucontrol_env.trajopt.oracle import OracleProblem, OracleSettings, solve_oracle_refined
 
     settings = settings or OracleSettings()
-    env = gym.make(env_id, **dict(env_kwargs or {})).unwrapped
+    env: Any = gym.make(env_id, **dict(env_kwargs or {})).unwrapped
     env.reset(seed=0)
     ground = getattr(env, "ground_altitude_ft", GROUND_ALTITUDE_FT)
     problem = OracleProblem(

@@ -47,7 +47,9 @@ class SmoothModel:
     surrogate: str
 
 
-def build_smooth_model(airframe: Airframe, surrogate: SurrogateKind = "smooth_linear") -> SmoothModel:
+def build_smooth_model(
+    airframe: Airframe, surrogate: SurrogateKind = "smooth_linear"
+) -> SmoothModel:
     """The nominal model of ``airframe`` as CasADi functions (see the module docstring)."""
     ca = require_casadi()
     from lucontrol_env.trajopt.climb import build_climb_surrogates
@@ -67,7 +69,9 @@ def build_smooth_model(airframe: Airframe, surrogate: SurrogateKind = "smooth_li
     qbar_s = 0.5 * rho * v**2 * s
     lift = qbar_s * tables.cl(alpha, mach, stab)
     drag = qbar_s * tables.cd(alpha, mach, stab)
-    moment = qbar_s * c * (tables.cm(alpha, mach, stab) + tables.cmq_per_rad(mach) * q * c / (2 * v))
+    moment = (
+        qbar_s * c * (tables.cm(alpha, mach, stab) + tables.cmq_per_rad(mach) * q * c / (2 * v))
+    )
     thrust = tables.thrust_lbf(throttle, h, mach)
     gamma = theta - alpha
     x_dot = ca.vertcat(
