@@ -77,7 +77,9 @@ def ray_session(address: str | None = None, num_cpus: int | None = None) -> Iter
     if address:
         kwargs["address"] = address
     else:
-        kwargs.update(num_cpus=num_cpus, include_dashboard=False)
+        # "local": a new instance even if a `ray start` cluster runs on this machine (which a
+        # plain ray.init() would join).
+        kwargs.update(address="local", num_cpus=num_cpus, include_dashboard=False)
     try:
         ray.init(**kwargs)
     except (ConnectionError, RuntimeError) as exc:
