@@ -43,6 +43,44 @@ def task_list(n: int, seed: int, challenge: bool = True) -> list[dict[str, Any]]
     return tasks
 
 
+def _describe(args: dict[str, float]) -> str:
+    h0, hf, m0, mf = args["h0_ft"], args["hf_ft"], args["mach0"], args["machf"]
+    parts = [
+        f"{h0:,.0f} ft" + (f" to {hf:,.0f} ft (tau {args['tau_h_s']:g} s)" if hf != h0 else "")
+    ]
+    parts.append(f"Mach {m0:g}" + (f" to {mf:g} (tau {args['tau_v_s']:g} s)" if mf != m0 else ""))
+    return ", ".join(parts) + f"; {args['duration_s']:g} s"
+
+
+def bounds_markdown(doc: dict[str, Any]) -> str:
+    """A Markdown table of stored bounds (the numbers are the file's, nothing is recomputed)."""
+    lines = [
+        "# Oracle bounds",
+        "",
+        f"Made by `{doc['command']}` on tables `{doc['tables_sha256'][:12]}`"
+        + ("" if doc.get("complete") else " (incomplete: some tasks missing)")
+        + ". E_max, E_bar and the Mach error are the env's metrics of the optimal controls "
+        "replayed through the env (with the tracking correction); 'optimiser' is the NLP's own "
+        "largest error; 'attainable' says whether the optimiser's flight is within +-50 ft and "
+        "+-0.01 Mach; 'bound set at' is when the replay's largest error occurs.",
+        "",
+        "| task | manoeuvre | E_max, ft | optimiser E_max | E_bar, ft | Mach error | attainable "
+        "| bound set at, s | replay - optimiser, ft | solve, s |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for t in doc["tasks"]:
+        o = t["oracle"]
+        what = _describe(t["env_args"]) if t["env_args"] else "Challenge task (Sec. VI)"
+        lines.append(
+            f"| {t['name']} | {what} | {o['E_max_ft']:.1f} | {o['optimiser']['E_max_ft']:.1f} | "
+            f"{o['E_bar_ft']:.2f} | {o['max_mach_error']:.4f} | "
+            f"{'yes' if o['challenge_limits_attainable'] else 'no'} | "
+            f"{o['bound_set']['replay']['time_of_largest_error_s']:.2f} | "
+            f"{o['replay']['E_max_minus_optimiser_ft']:+.1f} | {o['optimiser']['wall_time_s']:.0f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def _command(args: argparse.Namespace) -> str:
     parts = ["python -m benchmarks.oracle_bounds", f"--n {args.n}", f"--seed {args.seed}",
              f"--intervals {args.intervals}", f"--coarse-intervals {args.coarse_intervals}"]  # fmt: skip
@@ -58,8 +96,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--intervals", type=int, default=200)
     p.add_argument("--coarse-intervals", type=int, default=40)
     p.add_argument("--only", nargs="+", default=None, metavar="NAME", help="just these tasks")
+    p.add_argument("--report", default=None, metavar="FILE.md",
+                   help="only write a Markdown table of the stored bounds (no solving)")  # fmt: skip
     args = p.parse_args(argv)
     try:
+        if args.report:
+            from lucontrol_env.commands._common import atomic_write_text
+            from lucontrol_env.point_to_point_suite import load_bounds
+
+            atomic_write_text(args.report, bounds_markdown(load_bounds(args.out)))
+            return 0
         return _run(args)
     except ValueError as exc:
         sys.stderr.write(f"oracle_bounds: error: {str(exc).splitlines()[0]}\n")

@@ -32,7 +32,7 @@ from lucontrol_env.suites import Case
 
 POINT_TO_POINT_ENV_ID = "LuPointToPoint-v0"
 DEFAULT_SEED = 2026
-DEFAULT_SIZE = 24
+DEFAULT_SIZE = 20
 KINDS = ("climb", "descent", "accelerate", "decelerate", "combined")
 ALTITUDE_RANGE_FT = (5_000.0, 50_000.0)
 MACH_RANGE = (0.5, 1.8)
