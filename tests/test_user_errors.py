@@ -93,7 +93,8 @@ def test_broken_hyperparameter_file(case, tmp_path, capsys):
         ("gamma=1.5", "gamma must be within [0, 1]"),
         ("seed=3", "use --seed"),
         ("learning_rate", "KEY=VALUE"),
-        ('{"learning_rate": }', "not a JSON or YAML mapping"),
+        ('{"learning_rate": }', "learning_rate must be a number; got None"),
+        ('{"learning_rate": [1e-4', "not a JSON or YAML mapping"),
     ],
 )
 def test_bad_hp_override(hp, fragment, tmp_path, capsys):

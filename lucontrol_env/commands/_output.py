@@ -39,7 +39,7 @@ def check_figure_path(path: str, option: str) -> Path:
     if not path or not path.strip():
         raise UsageError(f"{option} must name a file; got an empty string")
     p = Path(path)
-    if p.suffix.lower() not in IMAGE_SUFFIXES:
+    if path.endswith(("/", os.sep)) or p.suffix.lower() not in IMAGE_SUFFIXES:
         raise UsageError(
             f"{option} {path!r} must end in an image format: {', '.join(IMAGE_SUFFIXES)}"
         )
@@ -56,7 +56,7 @@ def check_file_path(path: str, option: str) -> Path:
     if not path or not path.strip():
         raise UsageError(f"{option} must name a file; got an empty string")
     p = Path(path)
-    if p.is_dir():
+    if p.is_dir() or path.endswith(("/", os.sep)):
         raise UsageError(f"{option} {path} is a folder; give a file name")
     _check_writable_folder(p.parent, option, path)
     return p
