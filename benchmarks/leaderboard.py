@@ -40,7 +40,9 @@ SUITE_TITLES = {
     "point_to_point": "Point-to-point suite",
     "monte_carlo": "Monte-Carlo",
 }
-SCRIPTED_ENTRIES: tuple[str, ...] = ("lu1", "lu2", "lu3", "lu3-qp", "open-loop")
+SCRIPTED_ENTRIES: tuple[str, ...] = (
+    "lu1", "lu2", "lu3", "lu3-qp", "lu3-gamma", "nmpc", "open-loop",
+)  # fmt: skip
 DEFAULT_CONTROL_DT_S = 0.02
 CHUNK_SIZE = 25
 HISTORY_POINTS = 400
