@@ -49,11 +49,12 @@ def sb3_env(meta: dict[str, Any], env_id: str | None = None) -> dict[str, Any]:
 
     Args:
         meta: The metadata JSON beside the model.
-        env_id: The plain env id (default: the one it was trained on, ``meta["env_id"]``).
+        env_id: The plain env id (default: the one it was trained on, the first of
+            ``meta["env_ids"]`` for an agent trained on several).
     """
     from lucontrol_env.registration import incremental_env_id
 
-    base = env_id or meta["env_id"]
+    base = env_id or (meta.get("env_ids") or [meta["env_id"]])[0]
     kwargs: dict[str, Any] = {}
     dt = meta.get("control_dt_s", (meta.get("env_kwargs") or {}).get("control_dt_s"))
     if dt is not None:

@@ -100,6 +100,8 @@ def fly(
         reference=np.asarray(refs),
         controls=np.asarray(controls),
         rewards=np.asarray(rewards),
-        metrics=dict(info["episode_metrics"]),
+        # A truncation by an outer limit (gym.make(..., max_episode_steps=N)) ends no episode of
+        # the env itself: its metrics of the flight so far are read from it.
+        metrics=dict(info.get("episode_metrics") or base.episode_metrics()),
         extras={k: np.asarray(v) for k, v in extras.items()},
     )
