@@ -69,6 +69,10 @@ def ray_session(address: str | None = None, num_cpus: int | None = None) -> Iter
     """
     import logging
 
+    if address and "RAY_AUTH_MODE" not in os.environ and _auth_token_available():
+        # `ray start` turns on Ray's token authentication; a driver sends the token only in
+        # token mode, which Ray reads when it is imported.
+        os.environ["RAY_AUTH_MODE"] = "token"
     ray = require_ray()
     if ray.is_initialized():
         yield ray
@@ -84,11 +88,25 @@ def ray_session(address: str | None = None, num_cpus: int | None = None) -> Iter
         ray.init(**kwargs)
     except (ConnectionError, RuntimeError) as exc:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise ValueError(f"cannot join the Ray cluster at {address!r}: {first}") from None
+        raise ValueError(
+            f"cannot join the Ray cluster at {address!r}: {first} (a cluster started with "
+            "'ray start' needs its token in ~/.ray/auth_token or RAY_AUTH_TOKEN)"
+        ) from None
     try:
         yield ray
     finally:
         ray.shutdown()
+
+
+def _auth_token_available() -> bool:
+    """A Ray authentication token is set (``RAY_AUTH_TOKEN``) or on disk (``RAY_AUTH_TOKEN_PATH``,
+    else ``~/.ray/auth_token``)."""
+    from pathlib import Path
+
+    if os.environ.get("RAY_AUTH_TOKEN"):
+        return True
+    path = os.environ.get("RAY_AUTH_TOKEN_PATH") or Path.home() / ".ray" / "auth_token"
+    return Path(path).is_file()
 
 
 def cluster_cpus(ray: Any) -> int:
