@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import sys
 from pathlib import Path
 
 _PACKAGES = ("lucontrol_env", "baselines")
@@ -26,9 +27,16 @@ def source_hash() -> str:
     return digest.hexdigest()[:16]
 
 
+#: Printed (stderr) by the first process on these sources: the flight model compiles now.
+FIRST_RUN_MESSAGE = (
+    "lucontrol: compiling the flight model, first run only (about a minute; cached in {path})"
+)
+
+
 def configure_cache() -> None:
     """Point Numba's cache at ``~/.cache/lucontrol/numba/<source hash>`` (or
-    ``$LUCONTROL_NUMBA_CACHE/<source hash>``), unless the user set ``NUMBA_CACHE_DIR``."""
+    ``$LUCONTROL_NUMBA_CACHE/<source hash>``), unless the user set ``NUMBA_CACHE_DIR``; say on
+    stderr, once per set of sources, that the first flight will compile."""
     if os.environ.get("NUMBA_CACHE_DIR"):
         return
     import numba
@@ -40,3 +48,9 @@ def configure_cache() -> None:
     except OSError:
         return
     numba.config.CACHE_DIR = str(target)  # type: ignore[attr-defined]
+    try:  # the first process to create the marker says so, once per set of sources
+        with open(target / ".compiled-by", "x") as fh:
+            fh.write(f"{os.getpid()}\n")
+    except OSError:
+        return
+    print(FIRST_RUN_MESSAGE.format(path=target), file=sys.stderr, flush=True)
