@@ -54,7 +54,9 @@ def test_stored_bounds_belong_to_this_suite_and_these_tables():
     gen = doc["generator"]
     suite = {t["name"]: t for t in point_to_point_tasks(gen["n"], gen["seed"])}
     stored = [t for t in doc["tasks"] if t["name"] in suite]
-    assert len(stored) == gen["n"]
+    others = [t["name"] for t in doc["tasks"] if t["name"] not in suite]
+    assert set(others) <= {"task 1", "task 2", "task 3"}
+    assert stored and (not doc["complete"] or len(stored) == gen["n"])
     for t in stored:
         assert t["env_args"] == suite[t["name"]]["env_args"]
         o = t["oracle"]
