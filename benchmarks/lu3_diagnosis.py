@@ -176,7 +176,8 @@ def write_report(
     axes[0].plot(t, 0.5 * s0["h_ddot_0_per_deg_fps2"] * t**2, ls="--",
                  label="law III's second-order prediction")  # fmt: skip
     axes[0].axvline(1.0, color="grey", lw=0.6)
-    axes[0].set_ylim(
+    axes[0].set_xlim(0.0, 3.0)
+    axes[0].set_ylim(min(-2.0, float(np.interp(3.0, t, s0["_dh"]))), 2.0)
         min(-5.0, s0["_dh"].min() * 1.1), max(2.0, 0.5 * s0["h_ddot_0_per_deg_fps2"] * 4)
     )
     axes[0].set_xlabel("time, s")
@@ -186,6 +187,11 @@ def write_report(
     first = next(iter(flights))
     for label, row in flights[first].items():
         axes[1].plot(row["_t"], row["_e"], lw=1.2, label=label)
+    finished = [r["_e"] for r in flights[first].values() if r["finished"]]
+    low = min(float(np.min(e)) for e in finished) if finished else -500.0
+    high = max(float(np.max(e)) for e in finished) if finished else 500.0
+    pad = 0.1 * (high - low + 1.0)
+    axes[1].set_ylim(low - pad, high + pad)  # failed flights run off the axes
     axes[1].set_xlabel("time, s")
     axes[1].set_ylabel("h - h*, ft")
     axes[1].set_title(first, fontsize=9)
