@@ -178,8 +178,6 @@ def write_report(
     axes[0].axvline(1.0, color="grey", lw=0.6)
     axes[0].set_xlim(0.0, 3.0)
     axes[0].set_ylim(min(-2.0, float(np.interp(3.0, t, s0["_dh"]))), 2.0)
-        min(-5.0, s0["_dh"].min() * 1.1), max(2.0, 0.5 * s0["h_ddot_0_per_deg_fps2"] * 4)
-    )
     axes[0].set_xlabel("time, s")
     axes[0].set_ylabel("altitude change, ft")
     axes[0].set_title(f"{s0['altitude_ft']:,.0f} ft, Mach {s0['mach']}: trailing edge down")
