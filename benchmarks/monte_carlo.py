@@ -86,6 +86,7 @@ def batched_monte_carlo(
     out: dict[str, Any] = {
         "policy": policy,
         "env_id": env_id,
+        "control_dt_s": float(venv.template.control_dt_s),
         "n_flights": int(n),
         "seed": int(seed),
         "steps": steps,
@@ -177,7 +178,9 @@ def summary_line(result: dict[str, Any]) -> str:
         return "n/a" if result[key] is None else f"{result[key]:,.0f} ft"
 
     return (
-        f"{result['n_flights']:,} {result['policy']} flights in {result['wall_time_s']:.1f} s "
+        f"{result['n_flights']:,} {result['policy']} flights of {result.get('env_id', '?')} "
+        f"at {result.get('control_dt_s', 0.02):g} s (paper randomisation, seed "
+        f"{result.get('seed', '?')}) in {result['wall_time_s']:.1f} s "
         f"({result['aircraft_steps_per_s']:,.0f} aircraft-steps/s, env and controller): E_bar mean "
         f"{ft('E_bar_mean_ft')}, 95th percentile {ft('E_bar_p95_ft')}, worst "
         f"{ft('E_bar_worst_ft')}; {100 * result['failure_rate']:.1f} % crashed or departed"

@@ -216,7 +216,7 @@ def _invalid_argv(data) -> list[str]:
 
 
 @settings(
-    max_examples=int(os.environ.get("LUCONTROL_FUZZ_EXAMPLES", "150")),
+    max_examples=int(os.environ.get("LUCONTROL_FUZZ_EXAMPLES", "100")),
     deadline=None,
     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
     database=None,

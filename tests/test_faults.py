@@ -29,7 +29,9 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 KILLS = int(os.environ.get("LUCONTROL_FAULT_KILLS", "4"))
-COUNTS = {"kills": 0, "orphans": 0, "mixed": 0, "complete_new": 0, "previous": 0}
+COUNTS = {"kills": 0, "orphans": 0, "mixed": 0, "complete_new": 0, "previous": 0, "max_exit_s": 0.0}
+#: How long the killed command's processes may take to end (s).
+GRACE_S = 60.0
 
 COMMANDS = {
     "leaderboard": (
@@ -142,7 +144,8 @@ def report():
     print(
         f"\nfaults: {COUNTS['kills']} kills, {COUNTS['orphans']} orphans, {COUNTS['mixed']} mixed "
         f"folders ({COUNTS['previous']} left the previous output, {COUNTS['complete_new']} a "
-        "complete new one)"
+        f"complete new one); the last process of a group ended {COUNTS['max_exit_s']:.1f} s "
+        "after the kill at most"
     )
 
 
@@ -168,8 +171,12 @@ def test_killed_command_leaves_no_orphan_and_no_mixed_folder(command, tmp_path):
             os.kill(proc.pid, sig)
             COUNTS["kills"] += 1
         code = proc.wait(timeout=120)
-        time.sleep(2.0)  # the workers' watchdog polls every 0.2 s
-        left = _group_members(proc.pid)
+        # A worker arms its parent watchdog as soon as it has started Python (its first couple
+        # of CPU-seconds); one killed before that ends once armed.
+        end = time.monotonic() + GRACE_S
+        while (left := _group_members(proc.pid)) and time.monotonic() < end:
+            time.sleep(0.2)
+        COUNTS["max_exit_s"] = max(COUNTS["max_exit_s"], GRACE_S - (end - time.monotonic()))
         COUNTS["orphans"] += len(left)
         assert not left, f"{command} after {sig!r}: processes left {left}"
         if sig == signal.SIGTERM and code != 0:
