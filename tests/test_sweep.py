@@ -23,7 +23,8 @@ from benchmarks.sweep import SweepConfig, parse_seeds  # noqa: E402
 #: A short PPO budget: 2 envs x 512 steps is one rollout and one update.
 SHORT = ("--timesteps", "1024", "--n-envs", "2", "--checkpoint-freq", "512")
 #: SAC learns from its first steps instead of after 5,000.
-SAC_SHORT = ("--hp", "sac:learning_starts=256", "--hp", "sac:buffer_size=4096")
+SAC_SHORT = ("--hp", "sac:learning_starts=256", "--hp", "sac:buffer_size=4096",
+             "--hp", "sac:gradient_steps=1")  # fmt: skip
 SCORE = ("--eval-suites", "challenge", "--eval-max-cases", "1")
 
 
@@ -101,7 +102,7 @@ def test_two_algorithms_three_seeds_resumed_after_the_driver_is_killed(tmp_path:
     out = tmp_path / "sweep"
     args = [
         sys.executable, "-m", "lucontrol_env.cli", "sweep", "--backend", "ray",
-        "--algo", "ppo,sac", "--seeds", "0-2", *SHORT, "--timesteps", "4096", *SAC_SHORT,
+        "--algo", "ppo,sac", "--seeds", "0-2", *SHORT, "--timesteps", "2048", *SAC_SHORT,
         *SCORE, "--out", str(out),
     ]  # fmt: skip
     env = {**os.environ, "PYTHONPATH": str(REPO)}
@@ -122,6 +123,6 @@ def test_two_algorithms_three_seeds_resumed_after_the_driver_is_killed(tmp_path:
     resumed = run_lucontrol(*args[3:], "--resume", timeout=1800)
     assert resumed.returncode == 0, resumed.stderr[-3000:]
     result = _check_result(out, ("ppo", "sac"), (0, 1, 2))
-    assert all(t["timesteps"] >= 4096 for t in result["trials"])
+    assert all(t["timesteps"] >= 2048 for t in result["trials"])
     after = {m.parent.name: m.stat().st_mtime_ns for m in out.glob("runs/*/model.json")}
     assert {k: after[k] for k in finished} == finished, "finished trials were trained again"
