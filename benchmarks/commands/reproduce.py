@@ -17,7 +17,7 @@ def _reproduce(args: argparse.Namespace) -> int:
         raise ValueError(f"--workers must be within [1, {MAX_WORKERS}]; got {args.workers}")
     if not MIN_CONTROL_DT_S <= args.control_dt_s <= 0.1:  # also NaN
         raise ValueError(
-            f"--control-dt-s must be within [{MIN_CONTROL_DT_S:g}, 0.1] s (default "
+            f"--control-dt-s: control_dt_s must be in [{MIN_CONTROL_DT_S:g}, 0.1] s (default "
             f"{CONTROL_DT_S:g}); got {args.control_dt_s:g}"
         )
     out = check_output_dir(args.out, "--out", marker="reproduction.json")
