@@ -302,6 +302,7 @@ def summarise_suite(name: str, results: list[FlightResult]) -> dict[str, Any]:
             "within_challenge_limits": bool(r.metrics["within_challenge_limits"]),
             "outcome": "finished" if not r.failed else r.metrics["reason"],
             "time_flown_s": r.metrics["time_flown_s"],
+            "duration_s": r.metrics["duration_s"],
         }
         for r in results
     ]

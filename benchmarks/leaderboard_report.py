@@ -84,7 +84,7 @@ def markdown(result: dict[str, Any]) -> str:
     if notes:
         lines += ["", "n/a (the entry cannot fly the suite):", ""]
         lines += [f"[^{k}]: {n[2:]}" for k, n in enumerate(notes, 1)]
-    lines += _headline_lines(result) + _seed_lines(result)
+    lines += _headline_lines(result) + _iqm_lines(result) + _seed_lines(result)
     from benchmarks.oracle_scores import oracle_lines
 
     lines += oracle_lines(result)
@@ -131,6 +131,37 @@ def _headline_lines(result: dict[str, Any]) -> list[str]:
                 f"{row.get('group_failed', '-')} |"
             )
         lines.append(line)
+    return lines
+
+
+def _iqm_lines(result: dict[str, Any]) -> list[str]:
+    """The rliable section: IQM [95 % interval] of the crash-penalised E_bar per algorithm."""
+    stats = result.get("seed_stats")
+    if not stats:
+        return []
+    suites = result["config"]["suites"]
+    lines = [
+        "",
+        "## Seeds with rliable: IQM [95 % stratified-bootstrap interval] of E_bar* (ft)",
+        "",
+        "E_bar* charges a crashed or departed flight its E_max for the rest of the reference, "
+        "(E_bar t_f + E_max (T - t_f)) / T, so a crash never scores better than holding its worst "
+        "error to the end. Runs: the seeds of a group (one run for any other entry); tasks: the "
+        f"suite's flights; {stats['bootstrap_reps']} bootstrap resamples "
+        "(`benchmarks/seed_stats.py`).",
+        "",
+        "| algorithm | runs | " + " | ".join(SUITE_TITLES[s] for s in suites) + " |",
+        "|---" * (2 + len(suites)) + "|",
+    ]
+    for algo, names in stats["runs"].items():
+        cells = []
+        for s in suites:
+            r = stats["suites"].get(s, {}).get(algo)
+            cells.append(
+                "n/a" if r is None else
+                f"{_num(r['iqm_ft'])} [{_num(r['ci_low_ft'])}, {_num(r['ci_high_ft'])}]"
+            )  # fmt: skip
+        lines.append(f"| `{algo}` | {len(names)} | " + " | ".join(cells) + " |")
     return lines
 
 
@@ -257,7 +288,12 @@ def _save(fig: Any, path: Path) -> Path:
 
 
 def bar_chart(result: dict[str, Any], s: str, path: Path) -> Path | None:
-    """Mean E_bar per entry on one suite (log scale), failed flights marked in red."""
+    """Per algorithm on one suite: the IQM of the crash-penalised E_bar with its 95 % interval
+    (:mod:`benchmarks.seed_stats`; log scale, ranked as the leaderboard ranks, entries with failed
+    flights in red and hatched); without rliable, the mean E_bar per entry."""
+    stats = (result.get("seed_stats") or {}).get("suites", {}).get(s)
+    if stats:
+        return _iqm_bar_chart(result, s, stats, path)
     by_name = {e["name"]: e for e in result["entries"]}
     ranked = result["ranking"][s]
     if not ranked:
@@ -281,6 +317,69 @@ def bar_chart(result: dict[str, Any], s: str, path: Path) -> Path | None:
     ax.set_ylabel("mean E_bar, ft")
     ax.set_title(f"{SUITE_TITLES[s]} (ranked; red: crash or departure)", fontsize=9)
     ax.grid(alpha=0.3, axis="y")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _iqm_bar_chart(
+    result: dict[str, Any], s: str, stats: dict[str, dict[str, float]], path: Path
+) -> Path | None:
+    runs = result["seed_stats"]["runs"]
+    by_name = {e["name"]: e for e in result["entries"]}
+    order = {n: i for i, n in enumerate(result["ranking"][s])}
+    algos = sorted(stats, key=lambda a: min(order.get(n, len(order)) for n in runs[a]))
+    if not algos:
+        return None
+    failed = [sum(by_name[n]["suites"][s]["n_failed"] for n in runs[a]) for a in algos]
+    iqm = np.array([max(stats[a]["iqm_ft"], 1e-3) for a in algos])
+    lo = np.array([max(stats[a]["ci_low_ft"], 1e-3) for a in algos])
+    hi = np.array([max(stats[a]["ci_high_ft"], 1e-3) for a in algos])
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(max(7.0, 0.75 * len(algos) + 2.5), 5.0))
+    bottom = 10.0 ** np.floor(np.log10(min(lo.min(), iqm.min())))
+    x = np.arange(len(algos))
+    bars = ax.bar(x, iqm - bottom, bottom=bottom,
+                  color=["tab:red" if f else "tab:blue" for f in failed])  # fmt: skip
+    for bar, f in zip(bars, failed, strict=True):
+        if f:
+            bar.set_hatch("//")
+    ax.errorbar(x, iqm, yerr=[iqm - lo, hi - iqm], fmt="none", ecolor="black", capsize=4, lw=1.2)
+    for i, a in enumerate(algos):
+        label = _num(stats[a]["iqm_ft"])
+        if failed[i]:
+            label += f"\n{failed[i]} failed"
+        ax.text(i, hi[i] * 1.15, label, ha="center", va="bottom", fontsize=10,
+                color="tab:red" if failed[i] else "black")  # fmt: skip
+    names = [f"{a} (x{stats[a]['runs']})" if stats[a]["runs"] > 1 else a for a in algos]
+    ax.set_xticks(x, names, rotation=35, ha="right", fontsize=11)
+    ax.set_yscale("log")
+    ax.set_ylim(bottom, hi.max() * 6.0)
+    ax.tick_params(axis="y", labelsize=11)
+    ax.set_ylabel("IQM of E_bar*, ft (95 % CI)", fontsize=12)
+    ax.set_title(f"{SUITE_TITLES[s]}: ranked; red/hatched: crash or departure", fontsize=12)
+    ax.grid(alpha=0.3, axis="y")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def profile_chart(result: dict[str, Any], s: str, path: Path) -> Path | None:
+    """Performance profiles (fraction of flights with E_bar* <= tau) of the leading algorithms."""
+    from benchmarks.seed_stats import performance_profile_figure
+
+    stats = (result.get("seed_stats") or {}).get("suites", {}).get(s)
+    if not stats:
+        return None
+    leading = sorted(stats, key=lambda a: stats[a]["iqm_ft"])[: 2 * N_LEADING]
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7.5, 4.8))
+    if not performance_profile_figure(result, s, leading, ax):
+        plt.close(fig)
+        return None
+    ax.set_xlabel("tau: E_bar*, ft", fontsize=12)
+    ax.set_ylabel("fraction of flights with E_bar* <= tau", fontsize=12)
+    ax.set_title(f"{SUITE_TITLES[s]}: performance profiles (95 % CI)", fontsize=12)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=9, loc="lower right")
     fig.tight_layout()
     return _save(fig, path)
 
@@ -322,7 +421,11 @@ def error_histories(result: dict[str, Any], s: str, path: Path) -> Path | None:
 
 def write_outputs(result: dict[str, Any], out_dir: str | Path, figures: bool = True) -> list[Path]:
     """Write LEADERBOARD.md, leaderboard.json and (optionally) the figures into ``out_dir``."""
+    from benchmarks.seed_stats import seed_statistics
+
     out = Path(out_dir)
+    if "seed_stats" not in result:
+        result["seed_stats"] = seed_statistics(result)
     written = [
         atomic_write_text(out / "LEADERBOARD.md", markdown(result)),
         atomic_write_text(out / "leaderboard.json", json.dumps(public(result), indent=2)),
@@ -335,6 +438,9 @@ def write_outputs(result: dict[str, Any], out_dir: str | Path, figures: bool = T
             return written
         for s in result["config"]["suites"]:
             p = bar_chart(result, s, out / f"bar_{s}.png")
+            if p:
+                written.append(p)
+            p = profile_chart(result, s, out / f"profile_{s}.png")
             if p:
                 written.append(p)
             if s in FIGURE_SUITES:
