@@ -157,7 +157,7 @@ def _monte_carlo_shard(
     """Ray task: flights ``first .. first + count - 1`` of the study (see the module docstring)."""
     import ray
 
-    from benchmarks.monte_carlo import batched_monte_carlo
+    from benchmarks.monte_carlo import batched_monte_carlo, flight_statistics
 
     _task_threads(ray)
     who = {"shard": index, "pid": os.getpid(), "node": ray.get_runtime_context().get_node_id()}
@@ -165,7 +165,11 @@ def _monte_carlo_shard(
     t0 = time.perf_counter()
     r = batched_monte_carlo(count, policy, seed + first, env_id, per_flight=True)
     f = r["flights"]
+    merged = set(flight_statistics(np.zeros(1), np.zeros(1), np.zeros(1, dtype=bool)))
+    merged |= {"flights", "n_flights", "seed", "steps", "wall_time_s", "flights_per_s"}
+    merged |= {"aircraft_steps_per_s"}
     out = {
+        "meta": {k: v for k, v in r.items() if k not in merged},  # env, policy, interval, ...
         "index": index,
         "first": first,
         "count": count,
@@ -270,6 +274,8 @@ def ray_monte_carlo(
         "nodes": len({s["node"] for s in done}),
         "shard_fly_s": float(sum(s["fly_s"] for s in done)),
     }
+    for k, v in done[0]["meta"].items():  # what the local study also reports (control interval)
+        out.setdefault(k, v)
     if per_flight:
         out["flights"] = {
             "E_bar_ft": e_bar.tolist(),

@@ -28,6 +28,7 @@ STATS = ("E_bar_mean_ft", "E_bar_p95_ft", "E_bar_worst_ft", "E_max_worst_ft", "f
 def cluster() -> str:
     """A local Ray instance with 2 CPUs for this module; its address for other drivers."""
     ray.init(
+        address="local",  # a new instance, even if a `ray start` cluster runs on the machine
         num_cpus=2,
         include_dashboard=False,
         log_to_driver=False,
@@ -63,6 +64,7 @@ def test_monte_carlo_on_ray_equals_local_flight_for_flight(
     assert {k: r[k] for k in STATS} == {k: local_mc[k] for k in STATS}
     assert r["steps"] == local_mc["steps"] and r["n_flights"] == 10
     assert r["shards"] == -(-10 // shard_size) and r["backend"] == "ray"
+    assert set(local_mc) <= set(r), "every key of the local study"
 
 
 def test_cli_joins_a_running_cluster_and_writes_what_local_writes(

@@ -16,7 +16,12 @@ from baselines.rl.rllib_ppo import ppo_config, rllib_env_id  # noqa: E402
 @pytest.fixture(scope="module")
 def cluster() -> None:
     """A local Ray instance with 2 CPUs (the learner here, one env runner)."""
-    ray.init(num_cpus=2, include_dashboard=False, object_store_memory=100 * 2**20)
+    ray.init(
+        address="local",  # a new instance, even if a `ray start` cluster runs on the machine
+        num_cpus=2,
+        include_dashboard=False,
+        object_store_memory=100 * 2**20,
+    )
     try:
         yield
     finally:
