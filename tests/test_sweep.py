@@ -106,8 +106,9 @@ def test_two_algorithms_three_seeds_resumed_after_the_driver_is_killed(tmp_path:
         *SCORE, "--out", str(out),
     ]  # fmt: skip
     env = {**os.environ, "PYTHONPATH": str(REPO)}
+    log = tmp_path / "driver.log"
     driver = subprocess.Popen(
-        args, cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        args, cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=log.open("w"),
         start_new_session=True,
     )  # fmt: skip
     deadline = time.monotonic() + 1200
@@ -115,7 +116,7 @@ def test_two_algorithms_three_seeds_resumed_after_the_driver_is_killed(tmp_path:
         if list(out.glob("runs/*/model.json")) and list(out.glob("runs/*/checkpoints/latest.json")):
             break
         time.sleep(0.5)
-    assert driver.poll() is None, "the sweep ended before it could be killed"
+    assert driver.poll() is None, f"the sweep ended before it was killed: {log.read_text()[-2000:]}"
     os.killpg(driver.pid, signal.SIGKILL)  # the driver and the Ray instance it started
     driver.wait()
     finished = {m.parent.name: m.stat().st_mtime_ns for m in out.glob("runs/*/model.json")}
