@@ -19,8 +19,13 @@ Autoreset follows Gymnasium 1.x (``metadata["autoreset_mode"]``):
 Infos follow Gymnasium's vector convention (a key holds an array over environments, ``_key`` its
 mask): at episode end ``episode_metrics`` (the single env's metrics: E_max, E_bar, Mach error,
 Challenge limits, crash, ...) and ``termination_reason``; at a reset ``perturbation``, ``wind`` and
-``aero_scale``; with ``step_info=True`` also the reward terms and clipped-action counts of every
-step.
+``aero_scale``; with ``step_info=True`` (the default) also the reward terms, time and
+clipped-action counts of every step, as a ``SyncVectorEnv`` of single envs gives them.
+
+``max_episode_steps`` (as ``gym.make_vec(..., max_episode_steps=N)`` passes it) truncates episodes
+after N steps, with the metrics of the flight so far in ``info["episode_metrics"]``
+(``reason`` "max_episode_steps reached"). With ``render_mode="rgb_array"`` ``render()`` draws
+environment 0 as the single env draws itself.
 
 Create one with ``gym.make_vec(ENV_ID, num_envs=N, vectorization_mode="vector_entry_point")`` or
 directly, ``LuVectorEnv(LuFlightEnv(reference, ...), num_envs=N)``.
@@ -37,8 +42,12 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from lucontrol_env.envs.flight_env import LuFlightEnv, episode_summary
+from lucontrol_env.envs.wrappers import TIME_LIMIT_REASON
 from lucontrol_env.kernel import (
     METRIC_CLIPPED,
+    METRIC_EINT,
+    METRIC_EMAX,
+    METRIC_TIME,
     PARAM_DT,
     PARAM_DURATION,
     PARAM_LAG,
@@ -47,18 +56,20 @@ from lucontrol_env.kernel import (
     PARAM_RATE,
     PARAM_REF_DT,
     PARAM_SUBSTEPS,
+    ROW_ACTUATOR,
     ROW_LEN,
     ROW_METRICS,
     ROW_TERMS,
     ROW_X,
     STATUS_BAD_ACTION,
+    STATUS_CRASH,
     STATUS_OK,
     STATUS_REASONS,
     shared_table,
 )
 from lucontrol_env.observation import OBS_DIM
 from lucontrol_env.scenarios import Perturbation, parse_aero_scale, parse_perturbation
-from lucontrol_env.state import IV
+from lucontrol_env.state import IH, IV
 from lucontrol_env.vector_kernel import batch_reset, batch_step, batch_step_parallel
 from lucontrol_env.vector_support import (
     GeneratorStates,
@@ -90,12 +101,14 @@ class LuVectorEnv(VectorEnv):
         autoreset_mode: Gymnasium's ``AutoresetMode`` (or its value string); default ``NEXT_STEP``.
         step_info: Also put every step's reward terms, time and clipped-action count in ``info``.
         n_threads: Threads of a parallel step (default Numba's current number of threads).
+        max_episode_steps: Truncate every episode after this many steps (default: at the end of
+            the reference, ``template.max_episode_steps``).
 
     Raises:
         ValueError: On a bad argument (the message says what is allowed).
     """
 
-    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+    metadata = {"render_modes": ["rgb_array"], "autoreset_mode": AutoresetMode.NEXT_STEP}
 
     def __init__(
         self,
@@ -103,27 +116,17 @@ class LuVectorEnv(VectorEnv):
         num_envs: int,
         *,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
-        step_info: bool = False,
+        step_info: bool = True,
         n_threads: int | None = None,
+        max_episode_steps: int | None = None,
     ) -> None:
         if not isinstance(template, LuFlightEnv):
             raise ValueError(f"template must be a LuFlightEnv; got {type(template).__name__}")
-        if template.render_mode is not None:
-            raise ValueError(
-                "LuVectorEnv does not render; use render_mode=None (or a SyncVectorEnv of "
-                "rendering single envs)"
-            )
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
             raise ValueError(f"num_envs must be a positive integer; got {num_envs!r}")
         if num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer; got {num_envs!r}")
-        try:
-            mode = AutoresetMode(autoreset_mode)
-        except ValueError as exc:
-            allowed = [m.value for m in AutoresetMode]
-            raise ValueError(
-                f"autoreset_mode must be one of {allowed}; got {autoreset_mode!r}"
-            ) from exc
+        mode = _autoreset_mode(autoreset_mode)
         threads = numba.get_num_threads() if n_threads is None else int(n_threads)
         if not 1 <= threads <= _MAX_THREADS:
             raise ValueError(f"n_threads must be within [1, {_MAX_THREADS}]; got {n_threads!r}")
@@ -132,7 +135,7 @@ class LuVectorEnv(VectorEnv):
         self.num_envs = n
         self.autoreset_mode = mode
         self.metadata = {**type(self).metadata, "autoreset_mode": mode}
-        self.render_mode = None
+        self.render_mode = template.render_mode
         self.step_info = bool(step_info)
         self.n_threads = threads
         self.single_observation_space = template.observation_space
@@ -140,7 +143,8 @@ class LuVectorEnv(VectorEnv):
         self.observation_space = batch_space(template.observation_space, n)
         self.action_space = batch_space(template.action_space, n)
         self.reference = template.reference
-        self.max_episode_steps = template.max_episode_steps
+        self.reference_steps = template.max_episode_steps
+        self.max_episode_steps = _episode_steps(max_episode_steps, template.max_episode_steps)
 
         t = template
         self._table = shared_table(
@@ -151,7 +155,7 @@ class LuVectorEnv(VectorEnv):
         p[PARAM_DT], p[PARAM_SUBSTEPS] = t.control_dt_s, t.n_substeps
         p[PARAM_RATE], p[PARAM_LAG] = t.rate_limit_rad_s, t.engine_lag_s
         p[PARAM_REF_DT], p[PARAM_DURATION] = t.reference.dt_s, t.reference.duration_s
-        p[PARAM_MAX_STEPS] = t.max_episode_steps
+        p[PARAM_MAX_STEPS] = self.max_episode_steps
         u0 = np.clip(t.reference.initial_control, t._lower, t._upper)
         self._initial_actuator = np.ascontiguousarray(u0, dtype=np.float64)
         self._initial_previous = 2.0 * (u0 - t._lower) / (t._upper - t._lower) - 1.0
@@ -172,6 +176,7 @@ class LuVectorEnv(VectorEnv):
         self._generators = GeneratorStates(n)
         self._pending = 0
         self._started = False
+        self._history: list[tuple[float, ...]] = []  # environment 0's, with render_mode
         self._cost = np.zeros(2)  # moving average of a step's wall time: serial, parallel
         self._samples = np.zeros(2, dtype=np.int64)
         #: Metrics of the environments that ended at the last step (env index -> the single env's
@@ -244,7 +249,8 @@ class LuVectorEnv(VectorEnv):
                 f"actions must have shape ({self.num_envs}, 2) (stabilator, throttle in [-1, 1] "
                 f"per environment); got {a.shape}"
             )
-        if a.dtype.char not in "fd" or not a.dtype.isnative:  # e.g. big-endian ">f8"
+        # float64 only (one compiled specialisation; float32 converts exactly), native byte order
+        if a.dtype.char != "d" or not a.dtype.isnative:
             a = a.astype(np.float64)
         if self._pending and not np.isfinite(a).all():  # before the autoresets change anything
             _raise_bad_actions(a)
@@ -261,6 +267,7 @@ class LuVectorEnv(VectorEnv):
             index = np.flatnonzero(self._autoreset)
             infos = self._reset_envs(index, [None] * index.size, {})
         stepped = ~self._autoreset if self.step_info else None
+        stepped0 = not self._autoreset[0]
         n_done = self._run_step(a)
         if n_done == STATUS_BAD_ACTION:  # the kernel checked before changing anything
             _raise_bad_actions(a)
@@ -286,10 +293,13 @@ class LuVectorEnv(VectorEnv):
                     self._rows[:, ROW_METRICS + METRIC_CLIPPED],
                 )
             )  # fmt: skip
+            infos.update(self._running_metrics(stepped))
         obs = self._obs.copy()
         rewards = self._rewards.copy()
         terminated = self._terminated.copy()
         truncated = self._truncated.copy()
+        if self.render_mode is not None and stepped0:
+            self._history.append(self._history_row())
         if n_done and mode is AutoresetMode.SAME_STEP:
             infos.update(self._reset_envs(ended, [None] * ended.size, {}))
             obs[ended] = self._obs[ended]
@@ -298,9 +308,46 @@ class LuVectorEnv(VectorEnv):
         self._pending = n_done
         return obs, rewards, terminated, truncated, infos
 
-    def render(self) -> None:
-        """LuVectorEnv does not render (use single envs with ``render_mode="rgb_array"``)."""
-        return None
+    def render(self) -> np.ndarray | None:  # type: ignore[override]
+        """With ``render_mode="rgb_array"``: environment 0's frame (its current episode, drawn as
+        :meth:`LuFlightEnv.render` draws it), an RGB array (320, 480, 3); else ``None``."""
+        if self.render_mode != "rgb_array" or not self._started:
+            return None
+        from lucontrol_env.render import draw_frame
+
+        t = self.template
+        actuator = self._rows[0, ROW_ACTUATOR : ROW_ACTUATOR + 2]
+        return draw_frame(
+            np.asarray(self._history), t.reference.duration_s, actuator, t._lower, t._upper
+        )
+
+    def _running_metrics(self, stepped: np.ndarray) -> dict[str, Any]:
+        """E_max, E_bar (ft) of every flight so far and its crash/departure flags (the single
+        env's :func:`~lucontrol_env.envs.flight_env.running_metrics`), vector convention."""
+        m = self._rows[:, ROW_METRICS : ROW_METRICS + 6]
+        flown = m[:, METRIC_TIME]
+        status = self._status
+        values = {
+            "E_max_ft": m[:, METRIC_EMAX].copy(),
+            "E_bar_ft": np.divide(
+                m[:, METRIC_EINT], flown, out=np.zeros(self.num_envs), where=flown > 0
+            ),
+            "crashed": status == STATUS_CRASH,
+            "departed": (status != STATUS_OK) & (status != STATUS_CRASH),
+        }
+        infos: dict[str, Any] = {}
+        for key, value in values.items():
+            infos[key] = value
+            infos[f"_{key}"] = stepped
+        return infos
+
+    def _history_row(self) -> tuple[float, ...]:
+        """Environment 0's row of the render history (the single env's layout)."""
+        x = self._rows[0, ROW_X : ROW_X + 6]
+        u = self._rows[0, ROW_ACTUATOR : ROW_ACTUATOR + 2]
+        t = float(self._steps[0]) * self.template.control_dt_s
+        h_ref = self.template.reference.at(t)[0][IH]
+        return (t, x[IH], h_ref, x[2], x[1], u[0], u[1])
 
     # ------------------------------------------------------------------ inspection
     @property
@@ -426,6 +473,8 @@ class LuVectorEnv(VectorEnv):
                 f"the perturbed initial state of environment {int(index[j])} is not flyable "
                 f"({STATUS_REASONS[int(status[j])]}); perturbation {shown}"
             )
+        if self.render_mode is not None and index[0] == 0:
+            self._history = [self._history_row()]
         names = [w.name(int(k)) for k in winds]
         return reset_infos(
             self.num_envs, index, perts if perts is not None else pert, names, scales
@@ -433,12 +482,40 @@ class LuVectorEnv(VectorEnv):
 
     def _summary(self, i: int) -> dict[str, Any]:
         metrics = self._rows[i, ROW_METRICS : ROW_METRICS + 6]
-        return episode_summary(
+        summary = episode_summary(
             metrics,
             int(self._status[i]),
             self.template.reference.duration_s,
             bool(self.template._mask[IV]),
         )
+        if self._status[i] == STATUS_OK and self._steps[i] < self.reference_steps:
+            summary.update(reason=TIME_LIMIT_REASON, finished=False, within_challenge_limits=False)
+        return summary
+
+
+def _autoreset_mode(value: Any) -> AutoresetMode:
+    """An ``AutoresetMode`` from itself, its value (``"SameStep"``) or its name (``"SAME_STEP"``,
+    ``"same_step"``). TorchRL's ``GymWrapper`` takes ``SAME_STEP`` or ``DISABLED`` (preferred)."""
+    if isinstance(value, AutoresetMode):
+        return value
+    for mode in AutoresetMode:
+        if isinstance(value, str) and value.replace("_", "").lower() == mode.value.lower():
+            return mode
+    allowed = [m.value for m in AutoresetMode]
+    raise ValueError(
+        f"autoreset_mode must be one of {allowed} (or AutoresetMode.NEXT_STEP, ...); got {value!r}"
+    )
+
+
+def _episode_steps(max_episode_steps: Any, reference_steps: int) -> int:
+    """The truncation step count: ``max_episode_steps`` (a positive int), at most the reference's."""
+    if max_episode_steps is None:
+        return int(reference_steps)
+    if isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, (int, np.integer)):
+        raise ValueError(f"max_episode_steps must be a positive integer; got {max_episode_steps!r}")
+    if max_episode_steps < 1:
+        raise ValueError(f"max_episode_steps must be a positive integer; got {max_episode_steps!r}")
+    return int(min(max_episode_steps, reference_steps))
 
 
 def _raise_bad_actions(actions: np.ndarray) -> None:
@@ -447,7 +524,7 @@ def _raise_bad_actions(actions: np.ndarray) -> None:
 
 
 # ---------------------------------------------------------------------- construction by env id
-_VECTOR_KEYS = ("autoreset_mode", "step_info", "n_threads")
+_VECTOR_KEYS = ("autoreset_mode", "step_info", "n_threads", "max_episode_steps")
 _POINT_TO_POINT_KEYS = (
     "h0_ft", "mach0", "hf_ft", "machf", "tau_h_s", "tau_v_s", "tau_theta_s", "duration_s",
 )  # fmt: skip
@@ -469,7 +546,8 @@ def make_vector_env(num_envs: int = 1, *, env_id: str | None = None, **kwargs: A
         env_id: A registered id (``lucontrol_env.ENV_IDS``). Without it the id is read from the
             arguments: ``task`` names a Challenge, point-to-point arguments a point-to-point task.
         **kwargs: The single environment's arguments (as for ``gym.make(env_id, ...)``), and
-            ``autoreset_mode``, ``step_info``, ``n_threads`` of :class:`LuVectorEnv`.
+            ``autoreset_mode``, ``step_info``, ``n_threads``, ``max_episode_steps`` of
+            :class:`LuVectorEnv`.
 
     Raises:
         ValueError: On an unknown id or argument, or when the id cannot be told from the arguments.
@@ -480,11 +558,6 @@ def make_vector_env(num_envs: int = 1, *, env_id: str | None = None, **kwargs: A
     from lucontrol_env.registration import ENV_IDS
 
     vector_kwargs = {k: kwargs.pop(k) for k in _VECTOR_KEYS if k in kwargs}
-    if "max_episode_steps" in kwargs:
-        raise ValueError(
-            "max_episode_steps is not an argument of the Lu environments: an episode ends with its "
-            "reference (set duration_s of LuPointToPoint-v0 for a shorter one)"
-        )
     if env_id is None:
         if "task" in kwargs:
             env_id = f"LuChallenge{kwargs['task']}-v0"

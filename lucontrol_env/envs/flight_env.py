@@ -90,6 +90,18 @@ def episode_summary(
     }
 
 
+def running_metrics(metrics: np.ndarray, status: int) -> dict[str, Any]:
+    """E_max and E_bar (Eq. 23, over the time flown) in ft of the flight so far, and whether it
+    crashed or departed: the keys SB3's ``Monitor`` records (``info_keywords``)."""
+    flown = float(metrics[METRIC_TIME])
+    return {
+        "E_max_ft": float(metrics[METRIC_EMAX]),
+        "E_bar_ft": float(metrics[METRIC_EINT]) / flown if flown > 0 else 0.0,
+        "crashed": status == STATUS_CRASH,
+        "departed": status not in (STATUS_OK, STATUS_CRASH),
+    }
+
+
 class LuFlightEnv(gym.Env):
     """Longitudinal flight of the HPA-class fighter along a reference trajectory.
 
@@ -279,7 +291,7 @@ class LuFlightEnv(gym.Env):
         info = {
             "perturbation": pert.as_dict(),
             "wind": ["none", "paper", "profile"][wind.kind],
-            "aero_scale": scale.tolist(),
+            "aero_scale": np.array(scale, dtype=np.float64),  # (3,): vector envs stack it
         }
         return self._obs.copy(), info
 
@@ -291,7 +303,8 @@ class LuFlightEnv(gym.Env):
             raise RuntimeError("the episode has ended: call reset() before step()")
         a = action
         if not (
-            type(a) is np.ndarray and a.shape == (2,) and a.dtype.char in "fd" and a.dtype.isnative
+            # float64 only: one compiled specialisation (float32 actions are converted, exactly)
+            type(a) is np.ndarray and a.shape == (2,) and a.dtype.char == "d" and a.dtype.isnative
         ):
             a = _as_action(action)
         status = single_env_step(self._table.table, self._buf, self._obs, a)
@@ -312,6 +325,10 @@ class LuFlightEnv(gym.Env):
             "reward_smoothness": r_smooth,
             "reward_terminal": r_terminal,
             "clipped_actions": int(self._metrics[METRIC_CLIPPED]),
+            # The benchmark metrics of the flight so far, in every step's info, so that they are
+            # there however the episode ends (also on a max_episode_steps truncation by an outer
+            # TimeLimit, where SB3's Monitor reads them through info_keywords).
+            **running_metrics(self._metrics, status),
         }
         if self.render_mode:
             self._history.append(self._history_row(self.reference.at(self._t)[0]))
