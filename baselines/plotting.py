@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from lucontrol_env.rollout import FlightRecord
-from lucontrol_env.state import IH, IV
+from lucontrol_env.state import IH
 
 _DEG = 180.0 / np.pi
 
@@ -25,15 +25,31 @@ def _pyplot():
 
 
 def plot_flights(
-    records: Sequence[FlightRecord], labels: Sequence[str], path: str | Path, title: str = ""
+    records: Sequence[FlightRecord],
+    labels: Sequence[str],
+    path: str | Path,
+    title: str = "",
+    *,
+    control_limits: tuple[Sequence[float], Sequence[float]] | None = None,
+    scenario: str = "",
 ) -> Path:
-    """Altitude (with reference), altitude error, stabilator, throttle and, when a record carries
-    it, Controller II's Delta, for one or more flights. Written atomically as PNG."""
+    """Altitude (with reference), altitude error, stabilator, throttle and, when a record's
+    Controller II Delta varies, Delta, for one or more flights. Written atomically as PNG.
+
+    Args:
+        records: The flights.
+        labels: One legend label per flight.
+        path: Output file.
+        title: Figure title.
+        control_limits: ``(lower, upper)`` of ``(stabilator_rad, throttle_deg)``, drawn as dashed
+            lines on the control panels.
+        scenario: The flight's perturbation / wind / aero scale, written under the title.
+    """
     plt = _pyplot()
     from lucontrol_env.commands._common import atomic_write_bytes
 
-    has_delta = any("delta_s" in r.extras for r in records)
-    has_mach = any(r.reference[:, IV].any() for r in records)
+    # A constant Delta (controllers I and III) says nothing a panel would show.
+    has_delta = any("delta_s" in r.extras and np.ptp(r.extras["delta_s"]) > 1e-9 for r in records)
     n = 4 + int(has_delta)
     fig, axes = plt.subplots(n, 1, figsize=(8, 2.2 * n), sharex=True)
     ref = records[0]
@@ -51,10 +67,20 @@ def plot_flights(
     axes[3].set_ylabel("throttle, deg")
     if has_delta:
         axes[4].set_ylabel("Delta, s")
+    if control_limits is not None:
+        lower, upper = control_limits
+        for ax, lo, hi, scale in (
+            (axes[2], lower[0], upper[0], _DEG),
+            (axes[3], lower[1], upper[1], 1.0),
+        ):
+            for v in (lo * scale, hi * scale):
+                ax.axhline(v, color="tab:red", ls="--", lw=0.9)
+        axes[2].text(0.99, 0.02, "dashed: control limits", transform=axes[2].transAxes,
+                     ha="right", va="bottom", fontsize=7, color="tab:red")  # fmt: skip
     axes[-1].set_xlabel("time, s")
     axes[0].legend(fontsize=8, loc="best")
-    if title:
-        axes[0].set_title(title + ("" if not has_mach else ""))
+    if title or scenario:
+        axes[0].set_title("\n".join(t for t in (title, scenario) if t), fontsize=10)
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.tight_layout()

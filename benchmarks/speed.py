@@ -316,7 +316,52 @@ def extended_benchmarks(seconds: float = 2.0, quick: bool = False) -> dict[str, 
         "ppo": ppo_benchmark(env_id, total_steps=1024 if quick else 4096),
         "control": control_benchmark(batched, min(seconds, 1.0), (1, sizes[-1])),
         "monte_carlo": monte_carlo_benchmark(env_id, 256 if quick else MONTE_CARLO_FLIGHTS),
+        "cold_start": {"skipped": "quick run"} if quick else cold_start_benchmark(),
     }
+
+
+#: The command whose first run (empty compile cache) :func:`cold_start_benchmark` times.
+COLD_START_COMMAND = ("fly", "LuClimb-v0", "--policy", "lu3")
+
+
+def cold_start_benchmark(timeout_s: float = 900.0) -> dict[str, Any]:
+    """Wall and CPU time of ``lucontrol fly LuClimb-v0 --policy lu3`` with an empty compile cache
+    (a fresh install's first run, compiling the flight model and Lu III), then again warm.
+
+    Each run is a fresh process with ``LUCONTROL_NUMBA_CACHE`` pointing at a new temporary
+    directory; CPU time is the child's user + system time (what the compile costs, whatever else
+    the machine runs).
+    """
+    import os
+    import resource
+    import subprocess
+    import sys
+    import tempfile
+
+    out: dict[str, Any] = {"command": "lucontrol " + " ".join(COLD_START_COMMAND)}
+    with tempfile.TemporaryDirectory(prefix="lucontrol-cold-") as cache:
+        env = {**os.environ, "LUCONTROL_NUMBA_CACHE": cache}
+        env.pop("NUMBA_CACHE_DIR", None)
+        for label in ("cold", "warm"):
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
+            t0 = time.perf_counter()
+            try:
+                proc = subprocess.run(
+                    [sys.executable, "-m", "lucontrol_env.cli", *COLD_START_COMMAND],
+                    env=env, capture_output=True, text=True, timeout=timeout_s,
+                )  # fmt: skip
+            except subprocess.TimeoutExpired:
+                return {"skipped": f"the {label} run took over {timeout_s:g} s"}
+            wall = time.perf_counter() - t0
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            if proc.returncode != 0:
+                last = (proc.stderr.strip().splitlines() or ["no message"])[-1]
+                return {"skipped": f"the {label} run failed: {last}"}
+            out[f"{label}_wall_s"] = wall
+            out[f"{label}_cpu_s"] = (after.ru_utime - before.ru_utime) + (
+                after.ru_stime - before.ru_stime
+            )
+    return out
 
 
 #: Flights of the benchmark's Monte-Carlo study.

@@ -51,7 +51,17 @@ def _fly(args: argparse.Namespace) -> int:
     if args.plot:
         from baselines.plotting import plot_flights
 
-        plot_flights([record], [args.policy], args.plot, title=f"{args.env_id}, {args.policy}")
+        base = env.unwrapped
+        offsets = {k: v for k, v in base._episode_perturbation.as_dict().items() if v}
+        scenario = (
+            f"perturbation {offsets or 'none'}, wind {'paper' if base._episode_wind.kind else 'none'}, "
+            f"aero scale {[round(float(v), 3) for v in base._episode_scale]}"
+        )
+        plot_flights(
+            [record], [args.policy], args.plot,
+            title=f"{args.env_id}, {args.policy}, control interval {base.control_dt_s:g} s",
+            control_limits=(base._lower, base._upper), scenario=scenario,
+        )  # fmt: skip
         out["plot"] = str(args.plot)
     if args.json:
         print_json(out)

@@ -104,6 +104,13 @@ def format_report(result: dict[str, Any]) -> str:
             f"({m['aircraft_steps_per_s']:,.0f} aircraft-steps/s with the controller); "
             f"E_bar mean {m['E_bar_mean_ft']:,.0f} ft, {100 * m['failure_rate']:.1f} % failed"
         ])  # fmt: skip
+    cold = result.get("cold_start")
+    if cold:
+        lines += _section("first run", cold, lambda c: [
+            f"first run of `{c['command']}` (empty compile cache): {c['cold_wall_s']:.1f} s "
+            f"({c['cold_cpu_s']:.1f} s CPU); again, cached: {c['warm_wall_s']:.1f} s "
+            f"({c['warm_cpu_s']:.1f} s CPU)"
+        ])  # fmt: skip
     return "\n".join(lines)
 
 
