@@ -132,6 +132,22 @@ if HAS_CASADI:
             "--problem": words(("climb", "bryson-f4")),
         },
     )
+    SPECS["oracle"] = (
+        [ENV, "--intervals=20"],
+        {
+            "--intervals": ints_outside(4, 5000),
+            "--coarse-intervals": ints_outside(4, 5000),
+            "--mach-limit": st.one_of(
+                floats_outside(0.0, 1.0, low_open=True).filter(
+                    lambda v: v.strip().lower() != "none"
+                ),
+                st.just("1.0"),
+            ),
+            "--plot": BAD_FIGURE,
+            "--out": BAD_PATH,
+            "--env-arg": st.sampled_from(["foo=1", "mach0=5", "x"]),
+        },
+    )
 if HAS_SB3:
     SPECS["train"] = (
         ["--algo=ppo", f"--env={ENV}", "--timesteps=16", "--no-progress", "--no-tensorboard"],
@@ -151,6 +167,20 @@ if HAS_SB3:
                 TEXT.filter(lambda t: t.strip() not in ("",)).map(lambda v: f"n_steps={v}"),
             ),
             "--run-name": st.sampled_from(["a/b", "a b", "x;y", ""]),
+        },
+    )
+    SPECS["sweep"] = (
+        ["--algo=ppo", "--seeds=0", "--timesteps=16"],
+        {
+            "--algo": st.sampled_from(["dqn", "", "ppo,x", ","]),
+            "--seeds": st.sampled_from(["x", "", "3-1", "-1", "0,,1"]),
+            "--env": st.sampled_from(["CartPole-v1", "LuNothing-v0", ""]),
+            "--timesteps": st.sampled_from(["-5", "x", "1.5"]),
+            "--eval-mc-n": st.sampled_from(["0", "-1", "1000000", "x"]),
+            "--eval-max-cases": ints_outside(1),
+            "--cpus-per-trial": ints_outside(1),
+            "--out": BAD_PATH,
+            "--grid": st.sampled_from(["x", "gamma", "gamma=1"]),
         },
     )
 

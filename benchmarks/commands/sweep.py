@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 
 def _parse_grid(items: list[str]) -> dict:
@@ -34,6 +35,12 @@ def _sweep(args: argparse.Namespace) -> int:
         check_local(args)
     if args.env not in lucontrol_env.ENV_IDS:
         raise ValueError(f"unknown env {args.env!r}; allowed: {', '.join(lucontrol_env.ENV_IDS)}")
+    if not args.out or not args.out.strip():
+        raise ValueError("--out must name a folder; got an empty string")
+    if Path(args.out).exists() and not Path(args.out).is_dir():
+        raise ValueError(f"--out {args.out} is a file, not a folder")
+    if "monte_carlo" in args.eval_suites and not 1 <= args.eval_mc_n <= 100_000:
+        raise ValueError(f"--eval-mc-n must be within [1, 100,000]; got {args.eval_mc_n}")
     cfg = SweepConfig(
         algos=tuple(a.strip() for a in args.algo.split(",")),
         seeds=parse_seeds(args.seeds),

@@ -53,6 +53,7 @@ def _oracle(args: argparse.Namespace) -> int:
 
     import lucontrol_env
     from lucontrol_env.commands._common import to_jsonable
+    from lucontrol_env.commands._output import check_figure_path, check_file_path
     from lucontrol_env.commands.trajopt import _stdout_to_stderr
     from lucontrol_env.trajopt._casadi import require_casadi
 
@@ -78,6 +79,10 @@ def _oracle(args: argparse.Namespace) -> int:
             ) from exc
         if not (mach_limit > 0.0 and mach_limit < 1.0):
             raise ValueError(f"--mach-limit must be in (0, 1) or 'none'; got {args.mach_limit!r}")
+    if args.out is not None:
+        check_file_path(args.out, "--out")
+    if args.plot is not None:
+        check_figure_path(args.plot, "--plot")
     kwargs = oracle_env_kwargs(args.env_arg, args.perturb)
     require_casadi()
     import gymnasium as gym
