@@ -87,6 +87,7 @@ def ppo_config(
     gamma: float = 0.995,
     seed: int | None = 0,
     register: bool = False,
+    sample_timeout_s: float = 600.0,
 ) -> Any:
     """An RLlib ``PPOConfig`` for ``env_id`` with ``num_env_runners`` remote runners.
 
@@ -95,6 +96,10 @@ def ppo_config(
     control interval the shipped agents learn at). Rewards and observations are the env's own
     (no incremental actions or normalisation: those are the SB3 stack's, see
     :mod:`baselines.rl.train`).
+
+    ``sample_timeout_s`` is how long the algorithm waits for a runner's first samples: RLlib's
+    60 s default is shorter than compiling the flight model on a fresh install or after a source
+    change (each runner process loads or compiles it before its first step).
 
     Raises:
         ValueError: ``env_id`` is not a LuControl id.
@@ -117,6 +122,7 @@ def ppo_config(
             num_env_runners=num_env_runners,
             num_envs_per_env_runner=num_envs_per_env_runner,
             gym_env_vectorize_mode="vector_entry_point" if native_vector else "sync",
+            sample_timeout_s=sample_timeout_s,
         )
         .training(
             train_batch_size_per_learner=train_batch_size,
