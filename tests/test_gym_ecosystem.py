@@ -100,3 +100,17 @@ def test_torchrl_gym_env_passes_check_env_specs_single_and_batched():
     wrapped = GymWrapper(native)
     check_env_specs(wrapped)
     assert wrapped.rollout(4, break_when_any_done=False)["next", "reward"].shape == (2, 4, 1)
+
+
+def test_fly_flies_an_agent_at_its_own_control_interval_and_prints_it():
+    pytest.importorskip("stable_baselines3")
+    import json
+
+    from cli_run import run_lucontrol
+
+    p = run_lucontrol("fly", ENV, "--policy", "ppo-challenge1-s0", "--json")
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout)
+    assert out["control_dt_s"] == 0.1  # the interval it was trained at, not the env's 0.02 s
+    p = run_lucontrol("fly", ENV, "--policy", "trim-hold", "--json")
+    assert json.loads(p.stdout)["control_dt_s"] == 0.02

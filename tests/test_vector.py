@@ -353,7 +353,7 @@ def test_sb3_adapter_matches_dummy_vec_env():
     ref.seed(3)
     assert isinstance(ours, VecEnv)
     np.testing.assert_array_equal(ours.reset(), ref.reset())
-    assert ours.reset_infos[0] == ref.reset_infos[0]
+    np.testing.assert_equal(ours.reset_infos[0], ref.reset_infos[0])  # aero_scale is an array
     rng = np.random.default_rng(0)
     ended = 0
     for _ in range(steps):
