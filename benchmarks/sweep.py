@@ -147,12 +147,21 @@ class SweepConfig:
 
 def train_trial(cfg: SweepConfig, trial: dict[str, Any]) -> dict[str, Any]:
     """One trial: ``lucontrol train`` into its own run directory, continued from the run's last
-    checkpoint if it has one (a finished run is only re-saved, not trained again)."""
+    checkpoint if it has one; a run that finished (its ``model.json`` exists) is left as it is."""
     from baselines.rl.config import TrainConfig
     from baselines.rl.train import train
 
     runs = Path(cfg.out_dir).resolve() / RUNS_DIR
     name = cfg.run_name(trial)
+    finished = runs / name / "model.json"
+    if finished.is_file():
+        # Written only at the end of a run: the trial finished (perhaps after the sweep's own
+        # state was last saved, so the sweep may ask for it again); it is not trained again.
+        meta = json.loads(finished.read_text())
+        return {
+            "run_name": name, "resumed": True, "timesteps": meta["timesteps"],
+            "wall_time_s": meta["wall_time_s"], "model_path": str(runs / name / "model.zip"),
+        }  # fmt: skip
     resume = (runs / name / "checkpoints" / "latest.json").exists()
     tc = TrainConfig(
         algo=trial["algo"],
