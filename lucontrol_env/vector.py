@@ -41,7 +41,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from lucontrol_env.envs.flight_env import LuFlightEnv, episode_summary
+from lucontrol_env.envs.flight_env import LuFlightEnv, episode_summary, ground_param
 from lucontrol_env.envs.wrappers import TIME_LIMIT_REASON
 from lucontrol_env.kernel import (
     METRIC_CLIPPED,
@@ -50,6 +50,7 @@ from lucontrol_env.kernel import (
     METRIC_TIME,
     PARAM_DT,
     PARAM_DURATION,
+    PARAM_GROUND,
     PARAM_LAG,
     PARAM_LEN,
     PARAM_MAX_STEPS,
@@ -156,6 +157,7 @@ class LuVectorEnv(VectorEnv):
         p[PARAM_RATE], p[PARAM_LAG] = t.rate_limit_rad_s, t.engine_lag_s
         p[PARAM_REF_DT], p[PARAM_DURATION] = t.reference.dt_s, t.reference.duration_s
         p[PARAM_MAX_STEPS] = self.max_episode_steps
+        p[PARAM_GROUND] = ground_param(t.ground_altitude_ft)
         u0 = np.clip(t.reference.initial_control, t._lower, t._upper)
         self._initial_actuator = np.ascontiguousarray(u0, dtype=np.float64)
         self._initial_previous = 2.0 * (u0 - t._lower) / (t._upper - t._lower) - 1.0

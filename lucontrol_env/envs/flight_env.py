@@ -12,6 +12,7 @@ from gymnasium import spaces
 from lucontrol_env.airframe import Airframe, load_airframe
 from lucontrol_env.integrate import substeps_for
 from lucontrol_env.kernel import (
+    GROUND_ALTITUDE_FT,
     METRIC_CLIPPED,
     METRIC_EINT,
     METRIC_EMAX,
@@ -19,6 +20,7 @@ from lucontrol_env.kernel import (
     METRIC_TIME,
     PARAM_DT,
     PARAM_DURATION,
+    PARAM_GROUND,
     PARAM_LAG,
     PARAM_MAX_STEPS,
     PARAM_RATE,
@@ -54,7 +56,7 @@ from lucontrol_env.scenarios import (
     parse_perturbation,
     parse_randomisation,
 )
-from lucontrol_env.state import IH, IV
+from lucontrol_env.state import IH, IV, STATE_LOWER, STATE_UPPER
 from lucontrol_env.wind import make_wind
 
 CHALLENGE_ALTITUDE_LIMIT_FT = 50.0
@@ -102,6 +104,35 @@ def running_metrics(metrics: np.ndarray, status: int) -> dict[str, Any]:
     }
 
 
+def parse_ground(ground_altitude_ft: Any) -> float | None:
+    """Check the ``ground_altitude_ft`` option: a finite altitude in ft, or ``None`` (no ground).
+
+    Raises:
+        ValueError: If it is neither, or lies outside the state envelope's altitude range.
+    """
+    if ground_altitude_ft is None:
+        return None
+    lo, hi = float(STATE_LOWER[IH]), float(STATE_UPPER[IH])
+    try:
+        value = float(ground_altitude_ft)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(
+            f"ground_altitude_ft must be a number of ft in [{lo:g}, {hi:g}] or None (no ground); "
+            f"got {ground_altitude_ft!r}"
+        ) from exc
+    if not (np.isfinite(value) and lo <= value <= hi):
+        raise ValueError(
+            f"ground_altitude_ft must be a number of ft in [{lo:g}, {hi:g}] or None (no ground); "
+            f"got {ground_altitude_ft!r}"
+        )
+    return value
+
+
+def ground_param(ground_altitude_ft: float | None) -> float:
+    """The kernel's ``PARAM_GROUND``: the ground in ft, ``-inf`` for no ground."""
+    return -np.inf if ground_altitude_ft is None else float(ground_altitude_ft)
+
+
 class LuFlightEnv(gym.Env):
     """Longitudinal flight of the HPA-class fighter along a reference trajectory.
 
@@ -122,6 +153,10 @@ class LuFlightEnv(gym.Env):
         render_mode: ``None`` or ``"rgb_array"``.
         stabilator_rate_limit_deg_s: Optional rate limit (the original model's 24 deg/s); off by default.
         engine_lag_s: Optional first-order engine time constant; off by default.
+        ground_altitude_ft: The ground (ft, Eq. 21 datum); the flight crashes below it. Default
+            :data:`lucontrol_env.kernel.GROUND_ALTITUDE_FT` (-35 ft, the runway under the 35 ft
+            screen height); ``None``: no ground, as in the paper's simulation (the flight ends only
+            on leaving the state envelope, :data:`lucontrol_env.state.STATE_LOWER`).
         airframe: Model tables; default the shipped ones.
     """
 
@@ -139,6 +174,7 @@ class LuFlightEnv(gym.Env):
         render_mode: str | None = None,
         stabilator_rate_limit_deg_s: float | None = None,
         engine_lag_s: float | None = None,
+        ground_altitude_ft: float | None = GROUND_ALTITUDE_FT,
         airframe: Airframe | None = None,
     ) -> None:
         if not isinstance(reference, Reference):
@@ -166,6 +202,7 @@ class LuFlightEnv(gym.Env):
             _positive_or_zero(stabilator_rate_limit_deg_s, "stabilator_rate_limit_deg_s") * _DEG
         )
         self.engine_lag_s = _positive_or_zero(engine_lag_s, "engine_lag_s")
+        self.ground_altitude_ft = parse_ground(ground_altitude_ft)
         self.max_episode_steps = int(np.ceil(reference.duration_s / dt - 1e-9))
 
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
@@ -191,6 +228,7 @@ class LuFlightEnv(gym.Env):
         params[PARAM_REF_DT] = reference.dt_s
         params[PARAM_DURATION] = reference.duration_s
         params[PARAM_MAX_STEPS] = self.max_episode_steps
+        params[PARAM_GROUND] = ground_param(self.ground_altitude_ft)
         self._obs = np.zeros(OBS_DIM, dtype=np.float32)
         self._t = 0.0
         self._steps = 0
@@ -258,7 +296,7 @@ class LuFlightEnv(gym.Env):
         x = self.reference.initial_state + pert.offset_vector()
         w0, _ = wind.at(x[IH])
         x[IV] -= w0
-        status = flight_status(self.airframe.arrays, x)
+        status = flight_status(self.airframe.arrays, x, ground_param(self.ground_altitude_ft))
         if status != STATUS_OK:
             # Nothing has changed yet: a flight in progress goes on as before.
             raise ValueError(
