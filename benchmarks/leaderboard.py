@@ -19,11 +19,17 @@ Each entry flies at its own control interval: a policy's ``control_dt_s`` attrib
 agents carry the one they were trained at), else the env default 0.02 s. The flights of one entry
 on one suite chunk are flown in lockstep with one batched ``predict`` per step, in a process pool
 (spawn). Results depend only on the entries, the suites, ``mc_n`` and ``seed``.
+
+Beside the results (not part of them: wall-clock time varies from run to run) the leaderboard
+records each entry's compute time per control step, ``result["compute"]``: the time spent in its
+``predict`` calls divided by the control steps of all flights they served (a batched call over N
+flights counts N steps), over every suite it flew.
 """
 
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -121,6 +127,10 @@ class FlightResult:
     metrics: dict[str, Any]
     time_s: np.ndarray = field(repr=False)
     altitude_error_ft: np.ndarray = field(repr=False)
+    #: Control steps flown, and the chunk's ``predict`` time per flight-step (s); see the module
+    #: docstring.
+    steps: int = 0
+    policy_s_per_step: float = 0.0
 
     @property
     def failed(self) -> bool:
@@ -219,7 +229,10 @@ def _fly_lockstep(
     starts = np.ones(n, dtype=bool)
     state = None
     step = 0
+    policy_s = 0.0
+    steps = np.zeros(n, dtype=np.int64)
     while not done.all():
+        tic = time.perf_counter()
         try:
             if single:
                 a, state = policy.predict(obs[0], state=state, episode_start=starts[:1])
@@ -231,6 +244,8 @@ def _fly_lockstep(
             if single or step > 0:
                 raise
             raise _NoBatch from exc
+        policy_s += time.perf_counter() - tic
+        steps[~done] += 1
         starts[:] = False
         step += 1
         for i, env in enumerate(envs):
@@ -243,9 +258,11 @@ def _fly_lockstep(
             if terminated or truncated:
                 done[i] = True
                 metrics[i] = dict(info["episode_metrics"])
+    per_step = policy_s / max(1, int(steps.sum()))
     return [
-        FlightResult(case.name, m or {}, np.array([h[0] for h in rows]), np.array([h[1] for h in rows]))
-        for case, m, rows in zip(cases, metrics, hist, strict=True)
+        FlightResult(case.name, m or {}, np.array([h[0] for h in rows]), np.array([h[1] for h in rows]),
+                     int(k), per_step)
+        for case, m, rows, k in zip(cases, metrics, hist, steps, strict=True)
     ]  # fmt: skip
 
 
@@ -481,6 +498,19 @@ def run_leaderboard(cfg: LeaderboardConfig, progress: bool = True) -> dict[str, 
     return assemble(cfg, cases, tasks, outputs)
 
 
+def compute_times(flights: dict[str, dict[str, list[FlightResult]]]) -> dict[str, Any]:
+    """Per entry: its ``predict`` time per control step (ms, a mean over all its flights weighted
+    by their steps) and the control steps it was measured on."""
+    out: dict[str, Any] = {}
+    for spec, suites in flights.items():
+        rows = [r for results in suites.values() for r in results]
+        n = sum(r.steps for r in rows)
+        if n:
+            ms = 1e3 * sum(r.policy_s_per_step * r.steps for r in rows) / n
+            out[spec] = {"policy_ms_per_step": ms, "control_steps": n}
+    return out
+
+
 def assemble(
     cfg: LeaderboardConfig,
     cases: dict[str, list[Any]],
@@ -526,5 +556,6 @@ def assemble(
     from benchmarks.oracle_scores import oracle_summary
 
     result["oracle"] = oracle_summary(result)
+    result["compute"] = compute_times(flights)
     result["_flights"] = flights
     return result

@@ -88,9 +88,42 @@ def markdown(result: dict[str, Any]) -> str:
     from benchmarks.oracle_scores import oracle_lines
 
     lines += oracle_lines(result)
+    lines += _compute_lines(result)
     for s in suites:
         lines += _suite_lines(result, s)
     return "\n".join(lines) + "\n"
+
+
+def _compute_lines(result: dict[str, Any]) -> list[str]:
+    """Each entry's compute time per control step (wall clock of this run, not a ranked number)."""
+    compute = result.get("compute") or {}
+    if not compute:
+        return []
+    lines = [
+        "",
+        "### Compute per control step",
+        "",
+        "Time in the entry's `predict` per control step of one flight, over every flight of this "
+        "run (a batched call over N flights counts N steps; wall clock on this machine, so it "
+        "varies from run to run and is not part of the ranking).",
+        "",
+        "| entry | dt, s | ms per control step | real-time factor | control steps |",
+        "|---|---|---|---|---|",
+    ]
+    dts = {e["name"]: e["control_dt_s"] for e in result["entries"]}
+    for name in result["ranking"]["overall"]:
+        c = compute.get(name)
+        if c is None:
+            continue
+        dt = dts.get(name)
+        ms = c["policy_ms_per_step"]
+        factor = f"{1e3 * dt / ms:,.0f}" if dt and ms > 0 else "-"
+        lines.append(
+            f"| `{name}` | {dt:g} | {ms:.3g} | {factor} | {c['control_steps']:,} |"
+            if dt
+            else f"| `{name}` | - | {ms:.3g} | - | {c['control_steps']:,} |"
+        )
+    return lines
 
 
 def _headline_lines(result: dict[str, Any]) -> list[str]:

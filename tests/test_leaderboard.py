@@ -49,9 +49,24 @@ def test_same_numbers_twice(tiny_result):
         entries=("trim-hold", "test_leaderboard:NOSE_DOWN", "open-loop"), **TINY
     )
     again = run_leaderboard(cfg, progress=False)
-    assert json.dumps(public(again), sort_keys=True) == json.dumps(
-        public(tiny_result), sort_keys=True
-    )
+
+    def numbers(result):  # everything but the wall-clock compute times
+        return json.dumps(
+            {k: v for k, v in public(result).items() if k != "compute"}, sort_keys=True
+        )
+
+    assert numbers(again) == numbers(tiny_result)
+
+
+def test_compute_time_per_control_step_is_recorded_and_printed(tiny_result):
+    compute = tiny_result["compute"]
+    # open-loop cannot fly the Challenge tasks (n/a): it has no time to report.
+    assert set(compute) == {"trim-hold", "test_leaderboard:NOSE_DOWN"}
+    for name, c in compute.items():
+        assert c["policy_ms_per_step"] > 0.0, name
+    # trim-hold flies both Challenge cases to their 60 s end at 0.02 s: 2 x 3,000 steps.
+    assert compute["trim-hold"]["control_steps"] == 6000
+    assert "### Compute per control step" in markdown(tiny_result)
 
 
 def test_crashes_rank_below_every_finished_flight(tiny_result):
