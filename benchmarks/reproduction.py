@@ -15,7 +15,9 @@ Sections:
 * ``robustness`` - wind (Eq. 32), aero +-30 %, with III, III-QP and the open-loop replay;
 * ``challenge`` - tasks 1-3 (Eq. 37) with I, II, III, III-QP; ``sensitivity`` - III on the tasks
   with other weights (the paper says the results are insensitive to them);
-* ``halved`` - every flight above again at half the control interval.
+* ``halved`` - every flight above again at half the control interval;
+* beyond the paper (full run only): why III moves altitude the wrong way on gentle point-to-point
+  tasks (:func:`benchmarks.lu3_diagnosis.diagnose`), with the ``lu3-gamma`` variant's numbers.
 """
 
 from __future__ import annotations
@@ -318,6 +320,8 @@ class Reproduction:
         workers: Processes used.
         control_dt_s: Control interval of the main runs (s).
         paper: The paper's numbers.
+        lu3_diagnosis: ``(steps, flights)`` of :func:`benchmarks.lu3_diagnosis.diagnose`
+            (beyond the paper; not in the quick run), or None.
     """
 
     results: list[dict[str, Any]]
@@ -328,6 +332,7 @@ class Reproduction:
     workers: int
     control_dt_s: float = CONTROL_DT_S
     paper: dict[str, Any] = field(default_factory=load_paper_numbers)
+    lu3_diagnosis: tuple[list[dict[str, Any]], dict[str, Any]] | None = None
 
 
 def run_reproduction(
@@ -355,9 +360,15 @@ def run_reproduction(
     jobs = build_jobs(quick, climb_ok, dt)
     n_workers = workers or min(2, os.cpu_count() or 1)
     results = run_jobs(jobs, n_workers, progress)
+    diagnosis = None
+    if not quick:
+        from benchmarks.lu3_diagnosis import diagnose
+
+        diagnosis = diagnose(include_nmpc=False)
     repro = Reproduction(
-        results, climb_ok, climb_error, quick, time.perf_counter() - start, n_workers, dt
-    )
+        results, climb_ok, climb_error, quick, time.perf_counter() - start, n_workers, dt,
+        lu3_diagnosis=diagnosis,
+    )  # fmt: skip
     return write_report(repro, Path(out_dir))
 
 

@@ -22,6 +22,10 @@ def _table(header: list[str], rows: list[list[str]]) -> str:
     return "\n".join(lines)
 
 
+#: The Lu III diagnosis figure in the reproduction folder.
+DIAGNOSIS_FIGURE = "fig_lu3_diagnosis.png"
+
+
 def render_markdown(repro, idx: dict, data: dict[str, Any]) -> str:
     """The report text."""
     p = repro.paper
@@ -162,6 +166,15 @@ def render_markdown(repro, idx: dict, data: dict[str, Any]) -> str:
            f"Over {len(q['rows'])} paired flights the exact minimiser of III's J over the control box "
            f"gave a lower E_bar in {q['qp_better']}, a higher one in {q['qp_worse']}, the same (0.1 %) "
            f"in {q['same']}.", ""]  # fmt: skip
+    diag = getattr(repro, "lu3_diagnosis", None)
+    if diag is not None:
+        from benchmarks.lu3_diagnosis import report_lines
+
+        md += ["## Beyond the paper: why III moves altitude the wrong way on gentle tasks", "",
+               "Point-to-point tasks of the Challenge kind whose climb-rate demand is far inside the "
+               "aircraft's ability (`benchmarks/lu3_diagnosis.py`; the paper's setup above is "
+               "unchanged). The variant `lu3-gamma` is shipped as its own policy.", ""]  # fmt: skip
+        md += report_lines(*diag, figure=DIAGNOSIS_FIGURE, level=3)
     zero = [(n, pol) for (sec, n, pol) in idx if sec == "zero-error"]
     if zero:
         md += ["## Zero initial error", "",

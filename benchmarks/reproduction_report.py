@@ -400,6 +400,12 @@ def _figures(repro, idx: dict, out: Path) -> list[str]:
     return written
 
 
+def _diagnosis_public(steps: list[dict], flights: dict) -> dict[str, Any]:
+    from benchmarks.lu3_diagnosis import public
+
+    return public(steps, flights)
+
+
 def write_report(repro, out: Path) -> dict[str, Any]:
     """Write ``REPRODUCTION.md``, ``reproduction.json`` and the figures; return the JSON dict."""
     from benchmarks.reproduction_markdown import render_markdown
@@ -411,6 +417,13 @@ def write_report(repro, out: Path) -> dict[str, Any]:
     claims = _claims(repro, idx, halving)
     physics = {f"task {k}": challenge_physics(k) for k in (1, 2, 3)}
     figures = _figures(repro, idx, out)
+    diag = getattr(repro, "lu3_diagnosis", None)
+    if diag is not None:
+        from benchmarks.lu3_diagnosis import write_figure
+        from benchmarks.reproduction_markdown import DIAGNOSIS_FIGURE
+
+        write_figure(*diag, out / DIAGNOSIS_FIGURE)
+        figures.append(DIAGNOSIS_FIGURE)
     flights = []
     for r in repro.results:
         j = r["job"]
@@ -442,6 +455,7 @@ def write_report(repro, out: Path) -> dict[str, Any]:
         "halving_check": halving,
         "qp_vs_clip": _qp_summary(repro.results),
         "challenge_physics": physics,
+        "lu3_diagnosis": None if diag is None else _diagnosis_public(*diag),
         "figures": figures,
         "paper": repro.paper,
         "flights": flights,
