@@ -135,7 +135,10 @@ def render_markdown(repro, idx: dict, data: dict[str, Any]) -> str:
     md += ["## Control-interval check", "",
            f"{h['n_within']} of {h['n_flights']} flights change E_max by at most "
            f"{100 * h['tolerance']:g} % (or {h['absolute_floor_ft']:g} ft) when the control interval "
-           f"is halved to {repro.control_dt_s / 2:g} s.", ""]  # fmt: skip
+           f"is halved to {repro.control_dt_s / 2:g} s. The requirement applies to I, III, "
+           f"III-QP and the open loop: {h['n_required_within']} of {h['n_required']} within. "
+           "Controller II is discontinuous by construction (below), so its flights are reported "
+           "with the instant its two flights part, not required.", ""]  # fmt: skip
     bad = [r for r in h["rows"] if not r["within"]]
     md += [f"Per controller: {per_controller_text(h['by_controller'])}.", ""]
     if bad:

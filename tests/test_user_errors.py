@@ -396,3 +396,25 @@ def test_plain_output_is_rounded(capsys):
     assert code == 0
     alpha = next(line for line in out.splitlines() if "alpha_deg" in line).split(":")[1].strip()
     assert len(alpha.replace("-", "").replace(".", "")) <= 4, alpha
+
+
+def test_halving_requirement_leaves_out_controller_ii():
+    """II's flights are reported, not required: the claim holds when I, III, III-QP and the open
+    loop converge, whatever II does."""
+    from benchmarks.reproduction_report import halving_check
+
+    def result(section, policy, e_max, of=None):
+        job = SimpleNamespace(section=section, case=SimpleNamespace(name="case"), policy=policy)
+        m = {"finished": True, "crashed": False, "departed": False, "E_max_ft": e_max}
+        return {"job": job, "of": of, "metrics": m}
+
+    results = [
+        result("comparison", "lu1", 100.0), result("halved", "lu1", 100.5, of="comparison"),
+        result("comparison", "lu2", 100.0), result("halved", "lu2", 160.0, of="comparison"),
+    ]  # fmt: skip
+    h = halving_check(results)
+    assert h["n_flights"] == 2 and h["n_within"] == 1 and not h["all_within"]
+    assert h["n_required"] == 1 and h["required_within"]
+    results[1] = result("halved", "lu1", 110.0, of="comparison")
+    h = halving_check(results)
+    assert not h["required_within"] and h["worst_required"]["policy"] == "lu1"
