@@ -108,7 +108,7 @@ def test_fly_flies_an_agent_at_its_own_control_interval_and_prints_it():
 
     from cli_run import run_lucontrol
 
-    p = run_lucontrol("fly", ENV, "--policy", "ppo-challenge1-s0", "--json")
+    p = run_lucontrol("fly", ENV, "--policy", "ppo-climb-s0", "--json")
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout)
     assert out["control_dt_s"] == 0.1  # the interval it was trained at, not the env's 0.02 s
