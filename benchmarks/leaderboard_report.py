@@ -283,7 +283,8 @@ baselines/rl/hyperparams/sac.yml` works as well.
 
 
 def readme_section(result: dict[str, Any]) -> str:
-    """The README's leaderboard section: the ranked table, the headline ratios, how to enter."""
+    """The README's leaderboard section: the ranked table, the rliable seed statistics, the
+    oracle's ratios, the headline ratios, how to enter."""
     body = markdown(result)
     table = body.split("\n## ")[0].split("\n", 2)[2]
     parts = [
@@ -293,6 +294,16 @@ def readme_section(result: dict[str, Any]) -> str:
         "",
         table.strip(),
     ]
+    # The field's standard first (IQM and stratified-bootstrap intervals over seeds), then the
+    # oracle's bounds and ratios, then the best learned entry and the plain seed spread.
+    iqm = _iqm_lines(result)
+    if iqm:
+        parts += ["", "#" + "\n".join(iqm).strip()]
+    from benchmarks.oracle_scores import oracle_lines
+
+    oracle = oracle_lines(result)
+    if oracle:
+        parts += ["", "\n".join("#" + x if x.startswith("#") else x for x in oracle).strip()]
     head = _headline_lines(result)
     if head:
         parts += ["", "#" + "\n".join(head).strip()]
