@@ -14,6 +14,8 @@ OUT=${OUT:-docs/distributed/two_node.txt}
 # `ray start` turns on Ray's token authentication (the token is in ~/.ray/auth_token); drivers
 # joining the cluster send it in token mode.
 export RAY_USAGE_STATS_ENABLED=0 RAY_AUTH_MODE=token
+# A fresh machine has no token yet: make one (it stays in ~/.ray/auth_token for the nodes to share).
+[ -n "${RAY_AUTH_TOKEN:-}" ] || [ -s "$HOME/.ray/auth_token" ] || $RAY get-auth-token --generate >/dev/null
 pids=()
 cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; wait 2>/dev/null || true; }
 trap cleanup EXIT
