@@ -301,8 +301,13 @@ _HELPER = REPO / "lucontrol_env" / "commands" / "_common.py"
 _BUILDER = REPO / "lucontrol_env" / "data" / "build_tables.py"
 
 
-#: Known bypasses, each with its own xfail test below: (file, call).
-_KNOWN = {("baselines/rl/callbacks.py", "save_replay_buffer")}
+#: Known bypasses (file, call), each with its reason (an xfail test below, or the comment).
+_KNOWN = {
+    ("baselines/rl/callbacks.py", "save_replay_buffer"),
+    # The first-run marker is created exclusively ("x") so that one process says it compiles: an
+    # atomic rename would let two processes both create it. It holds no result.
+    ("lucontrol_env/_numba_cache.py", "open"),
+}
 
 
 def _direct_writes(path: Path) -> list[str]:

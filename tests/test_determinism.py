@@ -50,6 +50,8 @@ def _numbers(info: dict) -> dict:
     for key, value in info.items():
         if isinstance(value, dict):
             out.update({f"{key}.{k}": v for k, v in _numbers(value).items()})
+        elif isinstance(value, np.ndarray):  # e.g. the aero scale: compared as exact bytes
+            out[key] = (value.dtype.str, value.shape, value.tobytes())
         else:
             out[key] = value
     return out

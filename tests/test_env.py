@@ -161,8 +161,12 @@ def test_randomisation_is_seeded():
     a = env.reset(seed=3)[1]
     b = env.reset(seed=3)[1]
     c = env.reset(seed=4)[1]
-    assert a == b
-    assert a != c
+
+    def exact(info):  # arrays (the aero scale) compared by their bytes
+        return repr({k: v.tobytes() if isinstance(v, np.ndarray) else v for k, v in info.items()})
+
+    assert exact(a) == exact(b)
+    assert exact(a) != exact(c)
 
 
 def test_rgb_render_frame():

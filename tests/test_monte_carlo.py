@@ -7,6 +7,7 @@ import json
 import math
 from pathlib import Path
 
+import gymnasium as gym
 import numba
 import pytest
 from cli_run import run_lucontrol
@@ -26,7 +27,9 @@ def test_same_seed_same_statistics_and_any_thread_count() -> None:
     assert {k: a[k] for k in keys} == {k: b[k] for k in keys}
     assert a["n_flights"] == 24 and 0.0 <= a["failure_rate"] <= 1.0
     assert math.isfinite(a["E_bar_mean_ft"]) and a["E_bar_mean_ft"] > 0.0
-    assert a["steps"] == 2969  # every flight ends once, at the reference's last sample (59.38 s)
+    # Every flight ends once, at the reference's last sample: the climb's whole length in steps.
+    climb = gym.make("LuClimb-v0").unwrapped
+    assert a["steps"] == climb.max_episode_steps == round(climb.reference.duration_s / 0.02)
 
 
 def test_other_seed_other_flights() -> None:

@@ -332,7 +332,10 @@ def test_thrust_lookup_beyond_an_edge_holds_the_edge_value(throttle, altitude, m
     )
     value = thrust_lbf(M, throttle, altitude, mach)
     assert value == thrust_lbf(M, *clamped)
-    assert 0.0 <= value <= M.thrust_lbf.max()
+    # Net thrust may be negative at idle: the F100 deck's idle column is below zero at high Mach
+    # and low altitude, where ram drag exceeds the gross thrust (-3,600 lbf per engine at sea
+    # level, Mach 1.0).
+    assert M.thrust_lbf.min() <= value <= M.thrust_lbf.max()
 
 
 @QUICK
@@ -429,17 +432,31 @@ def test_idle_throttle_in_trimmed_level_flight_decelerates(altitude, mach):
 
 @QUICK
 @given(
-    altitude=st.floats(0, 60000),
+    altitude=st.floats(0, 30000),
     mach=st.floats(0.6, 2.4),
     alpha_deg=st.floats(0, 10),
     stab_deg=st.floats(-25, 15),
 )
 def test_idle_throttle_at_level_attitude_decelerates(altitude, mach, alpha_deg, stab_deg):
-    """Level attitude (flight-path angle 0) at any ordinary angle of attack and stabilator."""
+    """Level attitude (flight-path angle 0) at any ordinary angle of attack and stabilator, up to
+    30,000 ft. Higher up the published F100 deck's idle net thrust grows against the thin air's
+    drag (1,360 lbf per engine at 50,000 ft, Mach 0.6, 1.7 x scaled): at 50,000 ft, Mach 0.6 and
+    zero-lift angle of attack an idling aircraft gains 2.8 ft/s^2, which
+    :func:`test_idle_thrust_is_below_military_thrust_everywhere` bounds instead."""
     v = mach * speed_of_sound_fps(altitude)
     x = np.array([v, alpha_deg * DEG, alpha_deg * DEG, 0.0, altitude, 0.0])
     u = np.array([stab_deg * DEG, AIRFRAME.throttle_min_deg])
     assert state_derivative_nominal(AIRFRAME, x, u)[IV] < 0.0
+
+
+@QUICK
+@given(altitude=st.floats(0, 70000), mach=st.floats(0, 2.5))
+def test_idle_thrust_is_below_military_thrust_everywhere(altitude, mach):
+    """(The published deck's idle exceeds its military thrust at 50,000 ft, Mach 0 - 1,860 against
+    1,400 lbf - where the tables hold idle at military.)"""
+    idle = thrust_lbf(M, AIRFRAME.throttle_min_deg, altitude, mach)
+    military = thrust_lbf(M, 87.0, altitude, mach)
+    assert idle <= military
 
 
 def specific_energy_ft(x: np.ndarray) -> float:

@@ -210,10 +210,19 @@ def test_every_design_constant_has_a_source(manifest) -> None:
 
 
 def test_builder_is_deterministic_and_up_to_date(tmp_path, tables) -> None:
-    npz_path, manifest_path = build_tables.build(tmp_path)
-    with np.load(npz_path) as rebuilt:
+    """Two builds on one machine are the same bytes; against the shipped tables, built on another
+    machine, every entry agrees to 1e-14. (numpy's vectorised sin/cos/exp may differ in the last
+    bit between CPUs: the shipped CL, CD, Cm differ from a build here by at most 4.4e-16 in about
+    0.6 % of their entries, the thrust and damping tables not at all.)"""
+    npz_a, manifest_a = build_tables.build(tmp_path / "a")
+    npz_b, _ = build_tables.build(tmp_path / "b")
+    assert file_sha256(npz_a) == file_sha256(npz_b)
+    with np.load(npz_a) as rebuilt:
         assert set(rebuilt.files) == set(tables)
         for key, value in tables.items():
-            np.testing.assert_array_equal(rebuilt[key], value, err_msg=key)
-    assert file_sha256(npz_path) == file_sha256(TABLES_FILE)
-    assert json.loads(manifest_path.read_text()) == json.loads(MANIFEST_FILE.read_text())
+            np.testing.assert_allclose(rebuilt[key], value, rtol=0.0, atol=1e-14, err_msg=key)
+    rebuilt_manifest = json.loads(manifest_a.read_text())
+    shipped_manifest = json.loads(MANIFEST_FILE.read_text())
+    for doc in (rebuilt_manifest, shipped_manifest):
+        doc.pop("npz_sha256")
+    assert rebuilt_manifest == shipped_manifest
