@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import json
 
 import numpy as np
@@ -36,6 +37,11 @@ SINGLE_ONLY = SingleOnlyPolicy()
 TINY = dict(suites=("challenge",), max_cases=2, mc_n=0, workers=1)
 
 
+def _numbers(result) -> str:
+    """The result as JSON, without the wall-clock compute times (which vary run to run)."""
+    return json.dumps({k: v for k, v in public(result).items() if k != "compute"}, sort_keys=True)
+
+
 @pytest.fixture(scope="module")
 def tiny_result():
     cfg = LeaderboardConfig(
@@ -49,13 +55,7 @@ def test_same_numbers_twice(tiny_result):
         entries=("trim-hold", "test_leaderboard:NOSE_DOWN", "open-loop"), **TINY
     )
     again = run_leaderboard(cfg, progress=False)
-
-    def numbers(result):  # everything but the wall-clock compute times
-        return json.dumps(
-            {k: v for k, v in public(result).items() if k != "compute"}, sort_keys=True
-        )
-
-    assert numbers(again) == numbers(tiny_result)
+    assert _numbers(again) == _numbers(tiny_result)
 
 
 def test_compute_time_per_control_step_is_recorded_and_printed(tiny_result):
@@ -109,7 +109,7 @@ def test_policies_without_batches_still_fly():
 
 def test_outputs_are_written(tiny_result, tmp_path):
     pytest.importorskip("matplotlib")
-    paths = write_outputs(tiny_result, tmp_path)
+    paths = write_outputs(copy.deepcopy(tiny_result), tmp_path)  # it adds seed_stats
     names = {p.name for p in paths}
     assert {"LEADERBOARD.md", "leaderboard.json", "bar_challenge.png"} <= names
     assert "altitude_error_challenge.png" in names
@@ -153,6 +153,4 @@ def test_process_pool_gives_the_same_numbers(tiny_result):
         **{**TINY, "workers": 2},
     )
     pooled = run_leaderboard(cfg, progress=False)
-    assert json.dumps(public(pooled), sort_keys=True) == json.dumps(
-        public(tiny_result), sort_keys=True
-    )
+    assert _numbers(pooled) == _numbers(tiny_result)
