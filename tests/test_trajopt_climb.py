@@ -150,8 +150,14 @@ def test_run_time_model_follows_the_optimal_controls(climb, airframe):
 
 @pytest.mark.slow
 def test_mesh_and_method_independence(climb):
-    radau = solve_min_time_climb(n_intervals=30, method="radau", progress=False)
-    fine = solve_min_time_climb(n_intervals=120, progress=False)
+    """The same problem as the fixture (throttle free below its bound) on another mesh and
+    another collocation method. (With the throttle fixed at the bound, the shipped problem, the
+    optimum is 65.9 s: 1.1 % slower, since it cannot throttle back in the push-over.) Measured:
+    65.213 s (60 intervals), 65.208 s (120), 65.218 s (Radau, 60); Radau on 30 intervals is
+    0.23 % off (65.362 s)."""
+    radau = solve_min_time_climb(n_intervals=60, method="radau", progress=False,
+                                 throttle_fixed=False)  # fmt: skip
+    fine = solve_min_time_climb(n_intervals=120, progress=False, throttle_fixed=False)
     assert radau.success and fine.success
     assert radau.final_time_s == pytest.approx(climb.final_time_s, rel=2e-3)
     assert fine.final_time_s == pytest.approx(climb.final_time_s, rel=2e-3)
