@@ -29,7 +29,7 @@ def source_hash() -> str:
 
 #: Printed (stderr) by the first process on these sources: the flight model compiles now.
 FIRST_RUN_MESSAGE = (
-    "lucontrol: compiling the flight model, first run only (about a minute; cached in {path})"
+    "lucontrol: compiling the flight model, first run only (about 30 s; cached in {path})"
 )
 
 
