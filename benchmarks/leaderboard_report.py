@@ -118,11 +118,8 @@ def _compute_lines(result: dict[str, Any]) -> list[str]:
         dt = dts.get(name)
         ms = c["policy_ms_per_step"]
         factor = f"{1e3 * dt / ms:,.0f}" if dt and ms > 0 else "-"
-        lines.append(
-            f"| `{name}` | {dt:g} | {ms:.3g} | {factor} | {c['control_steps']:,} |"
-            if dt
-            else f"| `{name}` | - | {ms:.3g} | - | {c['control_steps']:,} |"
-        )
+        dt_text = f"{dt:g}" if dt else "-"
+        lines.append(f"| `{name}` | {dt_text} | {ms:.3g} | {factor} | {c['control_steps']:,} |")
     return lines
 
 

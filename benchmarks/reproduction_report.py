@@ -142,6 +142,11 @@ def finish_counts(idx: dict, paper: dict[str, Any]) -> dict[str, Any]:
 HALVING_REPORTED_ONLY = ("lu2",)
 
 
+def _worst_outside(rows: list[dict]) -> dict | None:
+    """The row with the largest relative change among those outside the tolerance (else any)."""
+    return max(rows, key=lambda x: x["relative_change"] if not x["within"] else -1.0, default=None)
+
+
 def halving_check(results: list[dict]) -> dict[str, Any]:
     """Relative change of E_max when the control interval is halved, per flight."""
     base = {}
@@ -166,13 +171,9 @@ def halving_check(results: list[dict]) -> dict[str, Any]:
             "kind": _halving_kind(j.policy, e0, e1),
             "delta_branch_s": delta_branch_time_s(b, r),
         })  # fmt: skip
-    worst = max(rows, key=lambda x: x["relative_change"] if not x["within"] else -1.0, default=None)
     # Controller II is discontinuous by construction (its Delta jumps between minima of J_k): its
     # flights are reported, the requirement applies to the others.
     required = [x for x in rows if x["policy"] not in HALVING_REPORTED_ONLY]
-    worst_required = max(
-        required, key=lambda x: x["relative_change"] if not x["within"] else -1.0, default=None
-    )
     return {
         "tolerance": HALVING_TOLERANCE,
         "absolute_floor_ft": HALVING_ABS_FT,
@@ -183,9 +184,9 @@ def halving_check(results: list[dict]) -> dict[str, Any]:
         "n_required": len(required),
         "n_required_within": sum(x["within"] for x in required),
         "required_within": all(x["within"] for x in required),
-        "worst_required": worst_required,
+        "worst_required": _worst_outside(required),
         "by_controller": _per_controller(rows),
-        "worst": worst,
+        "worst": _worst_outside(rows),
         "rows": rows,
     }
 
@@ -422,12 +423,6 @@ def _figures(repro, idx: dict, out: Path) -> list[str]:
     return written
 
 
-def _diagnosis_public(steps: list[dict], flights: dict) -> dict[str, Any]:
-    from benchmarks.lu3_diagnosis import public
-
-    return public(steps, flights)
-
-
 def write_report(repro, out: Path) -> dict[str, Any]:
     """Write ``REPRODUCTION.md``, ``reproduction.json`` and the figures; return the JSON dict."""
     from benchmarks.reproduction_markdown import render_markdown
@@ -440,12 +435,14 @@ def write_report(repro, out: Path) -> dict[str, Any]:
     physics = {f"task {k}": challenge_physics(k) for k in (1, 2, 3)}
     figures = _figures(repro, idx, out)
     diag = getattr(repro, "lu3_diagnosis", None)
+    diagnosis = None
     if diag is not None:
-        from benchmarks.lu3_diagnosis import write_figure
+        from benchmarks.lu3_diagnosis import public, write_figure
         from benchmarks.reproduction_markdown import DIAGNOSIS_FIGURE
 
         write_figure(*diag, out / DIAGNOSIS_FIGURE)
         figures.append(DIAGNOSIS_FIGURE)
+        diagnosis = public(*diag)
     flights = []
     for r in repro.results:
         j = r["job"]
@@ -477,7 +474,7 @@ def write_report(repro, out: Path) -> dict[str, Any]:
         "halving_check": halving,
         "qp_vs_clip": _qp_summary(repro.results),
         "challenge_physics": physics,
-        "lu3_diagnosis": None if diag is None else _diagnosis_public(*diag),
+        "lu3_diagnosis": diagnosis,
         "figures": figures,
         "paper": repro.paper,
         "flights": flights,

@@ -113,18 +113,16 @@ def parse_ground(ground_altitude_ft: Any) -> float | None:
     if ground_altitude_ft is None:
         return None
     lo, hi = float(STATE_LOWER[IH]), float(STATE_UPPER[IH])
+    message = (
+        f"ground_altitude_ft must be a number of ft in [{lo:g}, {hi:g}] or None (no ground); "
+        f"got {ground_altitude_ft!r}"
+    )
     try:
         value = float(ground_altitude_ft)
     except (TypeError, ValueError) as exc:
-        raise ValueError(
-            f"ground_altitude_ft must be a number of ft in [{lo:g}, {hi:g}] or None (no ground); "
-            f"got {ground_altitude_ft!r}"
-        ) from exc
+        raise ValueError(message) from exc
     if not (np.isfinite(value) and lo <= value <= hi):
-        raise ValueError(
-            f"ground_altitude_ft must be a number of ft in [{lo:g}, {hi:g}] or None (no ground); "
-            f"got {ground_altitude_ft!r}"
-        )
+        raise ValueError(message)
     return value
 
 
