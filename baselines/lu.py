@@ -39,8 +39,8 @@ import numpy as np
 
 from baselines import lu_law
 from baselines.registry import POLICIES
-from lucontrol_env.airframe import Airframe, load_airframe
-from lucontrol_env.observation import OBS_DIM
+from lucontrol_env.model.airframe import Airframe, load_airframe
+from lucontrol_env.sim.observation import OBS_DIM
 
 _DEG = np.pi / 180.0
 #: Typical scale of each variable's error (internal units) that normalises its weight.
@@ -344,7 +344,7 @@ def benchmark_control_rate(
 
     if env_id is None:
         try:
-            from lucontrol_env.climb_data import load_climb_reference
+            from lucontrol_env.tasks.climb_data import load_climb_reference
 
             load_climb_reference()
             env_id = "LuClimb-v0"

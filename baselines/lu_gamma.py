@@ -31,14 +31,14 @@ import numpy as np
 
 from baselines.lu import LuControllerIII, _env_airframe
 from baselines.registry import POLICIES
-from lucontrol_env.observation import (
+from lucontrol_env.model.state import IALPHA, IH, IQ, ITHETA, IV, STATE_OBS_SCALE
+from lucontrol_env.sim.observation import (
     DOT_TIME_S,
     ERROR_SCALE,
     OBS_SLICES,
     as_observation_batch,
     decode_observation,
 )
-from lucontrol_env.state import IALPHA, IH, IQ, ITHETA, IV, STATE_OBS_SCALE
 
 _REF, _DOT = OBS_SLICES["reference"].start, OBS_SLICES["reference_dot"].start
 _DDOT, _ERR = OBS_SLICES["reference_ddot"].start, OBS_SLICES["error"].start

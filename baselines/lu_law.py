@@ -72,7 +72,7 @@ from baselines.lu_model import (
     W_U,
     prepare_terms,
 )
-from lucontrol_env.airframe import ModelArrays
+from lucontrol_env.model.airframe import ModelArrays
 
 LAW_I, LAW_II, LAW_III = 0, 1, 2
 SAT_CLIP, SAT_QP = 0, 1

@@ -30,8 +30,8 @@ control ``u_prev`` (the previous action, which is the control now applied):
     dq_dot/d delta_T     =  0
 
 (chain rule through L = qbar S CL, D = qbar S CD, M_y = qbar S c (Cm + ...), and Eqs. 15, 16, 18),
-with the slopes of :func:`lucontrol_env.airframe.aero_stabilator_slopes` and
-:func:`lucontrol_env.airframe.thrust_throttle_slope`. Then
+with the slopes of :func:`lucontrol_env.model.airframe.aero_stabilator_slopes` and
+:func:`lucontrol_env.model.airframe.thrust_throttle_slope`. Then
 
     f2(x, u) ~ f2(x, u_prev) + B (u - u_prev),
 
@@ -52,15 +52,15 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from lucontrol_env.airframe import (
+from lucontrol_env.model.airframe import (
     ModelArrays,
     aero_stabilator_slopes,
     thrust_throttle_slope,
 )
-from lucontrol_env.atmosphere import density_slug_ft3, speed_of_sound_fps
-from lucontrol_env.dynamics import state_derivative_into
-from lucontrol_env.observation import DDOT_TIME_S2, DOT_TIME_S, ERROR_SCALE, OBS_DIM
-from lucontrol_env.state import STATE_OBS_SCALE
+from lucontrol_env.model.atmosphere import density_slug_ft3, speed_of_sound_fps
+from lucontrol_env.model.dynamics import state_derivative_into
+from lucontrol_env.model.state import STATE_OBS_SCALE
+from lucontrol_env.sim.observation import DDOT_TIME_S2, DOT_TIME_S, ERROR_SCALE, OBS_DIM
 
 #: Rows of the per-evaluation work array (shape ``(N_WORK_ROWS, 9)``), each a small vector.
 W_X, W_E, W_SD, W_SDD, W_MASK, W_XDOT, W_U = 0, 1, 2, 3, 4, 5, 6
@@ -118,7 +118,7 @@ def prepare_terms(
 
     Args:
         m: Nominal model arrays.
-        obs: One observation (40,), the layout of :mod:`lucontrol_env.observation`.
+        obs: One observation (40,), the layout of :mod:`lucontrol_env.sim.observation`.
         lower: Lower control limits ``(stabilator_rad, throttle_deg)``.
         upper: Upper control limits.
         w: Work array ``(N_WORK_ROWS, 9)``.

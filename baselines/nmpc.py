@@ -19,7 +19,7 @@ reference does not follow the altitude reference), ``s_du = (2 deg, 20 deg)`` pe
 
 Solver: a real-time-iteration scheme. The previous plan, shifted by one control interval, is the
 linearisation point (warm start); the prediction and its Jacobians ``A_k, B_k``
-(:mod:`lucontrol_env.linearise`, central differences) are condensed into a bounded linear
+(:mod:`lucontrol_env.sim.linearise`, central differences) are condensed into a bounded linear
 least-squares problem in the control increments, solved exactly by ``scipy.optimize.lsq_linear``
 (bounded-variable least squares), with a small Levenberg-Marquardt damping. ``sqp_iterations``
 such Gauss-Newton steps are taken per control step (default 1). The compute time of each step is
@@ -41,11 +41,11 @@ import numpy as np
 from scipy.optimize import lsq_linear
 
 from baselines.registry import POLICIES
-from lucontrol_env.airframe import Airframe, load_airframe
-from lucontrol_env.linearise import EPS_U, EPS_X, propagate_with_jacobians
-from lucontrol_env.observation import as_observation_batch, decode_observation
-from lucontrol_env.references import Reference
-from lucontrol_env.state import IH, ITHETA, IV
+from lucontrol_env.model.airframe import Airframe, load_airframe
+from lucontrol_env.model.state import IH, ITHETA, IV
+from lucontrol_env.sim.linearise import EPS_U, EPS_X, propagate_with_jacobians
+from lucontrol_env.sim.observation import as_observation_batch, decode_observation
+from lucontrol_env.tasks.references import Reference
 
 _DEG = np.pi / 180.0
 DEFAULT_HORIZON_S: tuple[float, ...] = (0.1,) * 4 + (0.2,) * 4 + (0.4,) * 5 + (0.8,) * 3

@@ -14,9 +14,9 @@ from typing import Any
 import numpy as np
 
 from baselines.registry import POLICIES
-from lucontrol_env.airframe import load_airframe
-from lucontrol_env.observation import TIME_SCALE_S, as_observation_batch
-from lucontrol_env.references import Reference
+from lucontrol_env.model.airframe import load_airframe
+from lucontrol_env.sim.observation import TIME_SCALE_S, as_observation_batch
+from lucontrol_env.tasks.references import Reference
 
 
 class OpenLoopPolicy:

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lucontrol_env.rollout import FlightRecord
-from lucontrol_env.state import IH
+from lucontrol_env.envs.rollout import FlightRecord
+from lucontrol_env.model.state import IH
 
 _DEG = 180.0 / np.pi
 
@@ -46,7 +46,7 @@ def plot_flights(
         scenario: The flight's perturbation / wind / aero scale, written under the title.
     """
     plt = _pyplot()
-    from lucontrol_env.commands._common import atomic_write_bytes
+    from lucontrol_env.io import atomic_write_bytes
 
     # A constant Delta (controllers I and III) says nothing a panel would show.
     has_delta = any("delta_s" in r.extras and np.ptp(r.extras["delta_s"]) > 1e-9 for r in records)

@@ -52,7 +52,7 @@ def sb3_env(meta: dict[str, Any], env_id: str | None = None) -> dict[str, Any]:
         env_id: The plain env id (default: the one it was trained on, the first of
             ``meta["env_ids"]`` for an agent trained on several).
     """
-    from lucontrol_env.registration import incremental_env_id
+    from lucontrol_env.envs.registration import incremental_env_id
 
     base = env_id or (meta.get("env_ids") or [meta["env_id"]])[0]
     kwargs: dict[str, Any] = {}

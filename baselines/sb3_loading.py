@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from lucontrol_env.observation import OBS_DIM, as_observation_batch
+from lucontrol_env.sim.observation import OBS_DIM, as_observation_batch
 
 VECNORM_SUFFIX = "_vecnormalize.pkl"
 _MODULE_ALGO = {"sac": "SAC", "td3": "TD3", "ddpg": "DDPG", "ppo": "PPO", "a2c": "A2C"}

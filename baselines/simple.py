@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from lucontrol_env.observation import OBS_SLICES, as_observation_batch
+from lucontrol_env.sim.observation import OBS_SLICES, as_observation_batch
 
 
 class TrimHoldPolicy:

@@ -5,13 +5,13 @@ written as JSON (``--out``):
 
 * thrust: our maximum and military thrust over their sea-level-static values beside the
   F100-PW-200 deck's (``lucontrol_env/data/f100_thrust_deck.json``) at every deck grid point;
-* short period of the bare airframe (:func:`lucontrol_env.trim.short_period`) in level trim at the
+* short period of the bare airframe (:func:`lucontrol_env.model.trim.short_period`) in level trim at the
   Challenge points and along the minimum-time climb, with the control anticipation parameter
   ``CAP = omega_n^2 / (n / alpha)``, ``n / alpha = qbar S CL_alpha / W``, beside the MIL-F-8785C
   Level 1 bands (Category A: 0.35 <= zeta <= 1.30, 0.28 <= CAP <= 3.6; Category B:
   0.30 <= zeta <= 2.0, 0.085 <= CAP <= 3.6), reported, not required;
 * sea-level specific excess power at Mach 0.9, 1 g, 45,000 lb, full afterburner
-  (:func:`lucontrol_env.energy_state.specific_excess_power_fps`).
+  (:func:`lucontrol_env.model.energy_state.specific_excess_power_fps`).
 """
 
 from __future__ import annotations
@@ -23,11 +23,11 @@ from typing import Any
 
 import numpy as np
 
-from lucontrol_env.airframe import Airframe, aero_coefficients, load_airframe, thrust_lbf
-from lucontrol_env.atmosphere import density_slug_ft3, speed_of_sound_fps
 from lucontrol_env.data.thrust_model import DECK_FILE
-from lucontrol_env.energy_state import specific_excess_power_fps
-from lucontrol_env.trim import short_period, solve_trim
+from lucontrol_env.model.airframe import Airframe, aero_coefficients, load_airframe, thrust_lbf
+from lucontrol_env.model.atmosphere import density_slug_ft3, speed_of_sound_fps
+from lucontrol_env.model.energy_state import specific_excess_power_fps
+from lucontrol_env.model.trim import short_period, solve_trim
 
 CHALLENGE_POINTS = (
     ("task 1 (9,800 ft, Mach 0.5)", 9_800.0, 0.5),
@@ -107,8 +107,8 @@ def short_period_row(airframe: Airframe, label: str, altitude_ft: float, mach: f
 
 def climb_points(n: int = 8) -> list[tuple[str, float, float]]:
     """``n`` points of the shipped minimum-time climb (time, altitude, Mach), level-trimmable."""
-    from lucontrol_env.climb_data import load_climb_reference
-    from lucontrol_env.state import IH, IV
+    from lucontrol_env.model.state import IH, IV
+    from lucontrol_env.tasks.climb_data import load_climb_reference
 
     ref = load_climb_reference()
     out = []
@@ -178,7 +178,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     report = build_report()
     if args.out:
-        from lucontrol_env.commands._common import atomic_write_text
+        from lucontrol_env.io import atomic_write_text
 
         atomic_write_text(args.out, json.dumps(report, indent=2) + "\n")
     print(markdown(report))

@@ -34,9 +34,9 @@ def climb_time_at_thrust(thrust_sls_lbf: float, n_intervals: int = 80) -> dict[s
     Returns:
         The thrust, static thrust-to-weight ratio, solver status, final time (s) and wall time.
     """
-    from lucontrol_env.airframe import load_airframe
     from lucontrol_env.data.airframe_design import DESIGN
     from lucontrol_env.data.build_tables import build
+    from lucontrol_env.model.airframe import load_airframe
     from lucontrol_env.trajopt.climb import solve_min_time_climb
 
     if not thrust_sls_lbf > 0.0:
@@ -73,7 +73,7 @@ def main(argv: list[str] | None = None) -> None:
             f" {row['wall_time_s']:.0f} s wall)"
         )
     if args.out:
-        from lucontrol_env.commands._common import atomic_write_text
+        from lucontrol_env.io import atomic_write_text
 
         atomic_write_text(args.out, json.dumps({"rows": rows}, indent=2) + "\n")
 

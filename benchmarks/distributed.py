@@ -15,8 +15,8 @@ the driver takes every result as soon as its task finishes, so a finished shard 
 again.
 
 Leaderboard: one task per (entry, suite), flying that pair's chunks exactly as a local worker
-does (:func:`benchmarks.leaderboard._task`); the outputs go through the same
-:func:`benchmarks.leaderboard.assemble`, so the numbers equal the local ones.
+does (:func:`benchmarks.leaderboard.runner._task`); the outputs go through the same
+:func:`benchmarks.leaderboard.runner.assemble`, so the numbers equal the local ones.
 """
 
 from __future__ import annotations
@@ -290,7 +290,7 @@ def _leaderboard_pair(chunks: list[tuple[int, tuple[str, str, str, list[Any]]]])
     """Ray task: every chunk of one (entry, suite), as a local worker flies them."""
     import ray
 
-    from benchmarks.leaderboard import _task, _worker_init
+    from benchmarks.leaderboard.runner import _task, _worker_init
 
     _task_threads(ray)
     _worker_init()
@@ -298,7 +298,7 @@ def _leaderboard_pair(chunks: list[tuple[int, tuple[str, str, str, list[Any]]]])
 
 
 def ray_leaderboard(cfg: Any, *, address: str | None = None, progress: bool = True) -> Any:
-    """:func:`benchmarks.leaderboard.run_leaderboard` with one Ray task per (entry, suite).
+    """:func:`benchmarks.leaderboard.runner.run_leaderboard` with one Ray task per (entry, suite).
 
     Raises:
         ImportError: Ray is not installed.
@@ -306,7 +306,7 @@ def ray_leaderboard(cfg: Any, *, address: str | None = None, progress: bool = Tr
     """
     from tqdm import tqdm
 
-    from benchmarks.leaderboard import assemble, leaderboard_tasks, suite_cases
+    from benchmarks.leaderboard.runner import assemble, leaderboard_tasks, suite_cases
 
     cases = suite_cases(cfg)
     tasks = leaderboard_tasks(cfg, cases)

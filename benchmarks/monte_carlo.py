@@ -1,8 +1,8 @@
 """A batched Monte-Carlo robustness study: N climbs of one controller in one vector env.
 
-All N aircraft fly at once in :class:`~lucontrol_env.vector.LuVectorEnv`, each from its own random
+All N aircraft fly at once in :class:`~lucontrol_env.envs.vector_env.LuVectorEnv`, each from its own random
 start drawn by the env's domain randomisation over the paper's ranges
-(:data:`lucontrol_env.scenarios.PAPER_RANDOMISATION`: V +-80 ft/s, alpha and theta +-5 deg,
+(:data:`lucontrol_env.tasks.scenarios.PAPER_RANDOMISATION`: V +-80 ft/s, alpha and theta +-5 deg,
 q +-8 deg/s, h 0..1000 ft, the paper's wind with probability 1/2, aero scale 0.7-1.3), and the
 controller computes all N controls in one ``predict`` call per step. Each aircraft's first episode
 is kept (an aircraft that ends early is autoreset and flies on uncounted, so every step still
@@ -45,7 +45,7 @@ def batched_monte_carlo(
         ValueError: if ``n`` is not a positive integer or ``policy`` is not a Lu controller.
     """
     from baselines.lu import make_controller
-    from lucontrol_env.vector import make_vector_env
+    from lucontrol_env.envs.vector_env import make_vector_env
 
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise ValueError(f"n must be a positive integer; got {n!r}")
@@ -133,7 +133,7 @@ def plot_monte_carlo(result: dict[str, Any], path: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from lucontrol_env.commands._common import atomic_write_bytes
+    from lucontrol_env.io import atomic_write_bytes
 
     f = result["flights"]
     e_bar = np.asarray(f["E_bar_ft"], dtype=float)[~np.asarray(f["failed"], dtype=bool)]

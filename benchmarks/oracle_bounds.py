@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from lucontrol_env.point_to_point_suite import (
+from lucontrol_env.tasks.point_to_point_suite import (
     BOUNDS_FILE,
     DEFAULT_SEED,
     DEFAULT_SIZE,
@@ -101,8 +101,8 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     try:
         if args.report:
-            from lucontrol_env.commands._common import atomic_write_text
-            from lucontrol_env.point_to_point_suite import load_bounds
+            from lucontrol_env.io import atomic_write_text
+            from lucontrol_env.tasks.point_to_point_suite import load_bounds
 
             atomic_write_text(args.report, bounds_markdown(load_bounds(args.out)))
             return 0
@@ -113,10 +113,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from lucontrol_env.airframe import load_airframe
-    from lucontrol_env.commands._common import atomic_write_text, to_jsonable
-    from lucontrol_env.commands.oracle import oracle_command
-    from lucontrol_env.commands.trajopt import _stdout_to_stderr
+    from benchmarks.cli.oracle import oracle_command
+    from benchmarks.cli.trajopt import _stdout_to_stderr
+    from lucontrol_env.io import atomic_write_text, to_jsonable
+    from lucontrol_env.model.airframe import load_airframe
     from lucontrol_env.trajopt.oracle import OracleSettings
     from lucontrol_env.trajopt.oracle_replay import run_oracle
 
@@ -168,7 +168,7 @@ def _run(args: argparse.Namespace) -> int:
         )
         doc = {
             "generator": {
-                "module": "lucontrol_env.point_to_point_suite",
+                "module": "lucontrol_env.tasks.point_to_point_suite",
                 "n": args.n,
                 "seed": args.seed,
             },  # fmt: skip
@@ -182,7 +182,7 @@ def _run(args: argparse.Namespace) -> int:
     names = {t["name"] for t in done}
     doc = {
         "generator": {
-            "module": "lucontrol_env.point_to_point_suite",
+            "module": "lucontrol_env.tasks.point_to_point_suite",
             "n": args.n,
             "seed": args.seed,
         },

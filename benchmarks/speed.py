@@ -3,7 +3,7 @@
 * Single env: random-action steps per second (resets included) of a Lu env against Gymnasium's
   ``Pendulum-v1``, both through ``gym.make`` with the default wrappers, each timed over the same
   wall-clock budget after a warm-up, best of ``repeats``; the ratio is what carries across machines.
-* Batched: aircraft-steps per second of :class:`~lucontrol_env.vector.LuVectorEnv` at N = 1, 64,
+* Batched: aircraft-steps per second of :class:`~lucontrol_env.envs.vector_env.LuVectorEnv` at N = 1, 64,
   1,024 and 8,192 (random actions, autoreset included) with its memory per environment, beside
   Gymnasium's ``SyncVectorEnv`` of the same env at the same N. The rate of the fastest single
   step is given too: on a machine shared with other work it estimates the idle machine's rate.
@@ -153,7 +153,7 @@ def batched_benchmark(
     (it picks whichever of one or all threads is faster at the moment). SyncVectorEnv sub-environments share one reference (as LuVectorEnv's do) and
     are wrapped as ``gym.make`` wraps them; its large-N runs are capped at ``SYNC_MAX_SECONDS``.
     """
-    from lucontrol_env.vector import make_vector_env
+    from lucontrol_env.envs.vector_env import make_vector_env
 
     rows: list[dict[str, Any]] = []
     one = partial(make_vector_env, 1, env_id=env_id)
@@ -230,7 +230,7 @@ def ppo_benchmark(
         from stable_baselines3.common.vec_env import DummyVecEnv
     except ImportError as exc:
         return {"skipped": f"stable-baselines3 is not installed ({exc})"}
-    from lucontrol_env.sb3_vec import make_sb3_vec_env
+    from lucontrol_env.envs.sb3_vec import make_sb3_vec_env
 
     n_steps = max(total_steps // (2 * n_envs), 16)
 
@@ -347,7 +347,7 @@ def cold_start_benchmark(timeout_s: float = 900.0) -> dict[str, Any]:
             t0 = time.perf_counter()
             try:
                 proc = subprocess.run(
-                    [sys.executable, "-m", "lucontrol_env.cli", *COLD_START_COMMAND],
+                    [sys.executable, "-m", "benchmarks.cli", *COLD_START_COMMAND],
                     env=env, capture_output=True, text=True, timeout=timeout_s,
                 )  # fmt: skip
             except subprocess.TimeoutExpired:

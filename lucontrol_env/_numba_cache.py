@@ -1,29 +1,83 @@
-"""Numba's on-disk cache, keyed on the package sources.
+"""Numba's on-disk cache, keyed on the sources of the compiled code.
 
 ``@njit(cache=True)`` checks only the timestamp of each function's own file, so editing a callee
-in another file (a table look-up, say) would leave its callers' cached machine code running the
-old version. Every compiled function of the package therefore caches under a directory named by
-a hash of all the package sources: any source change starts a fresh cache.
+in another file (a table look-up, say), or a module constant that compiled code froze into its
+machine code (the state envelope of :mod:`lucontrol_env.model.state`, say), would leave the cached
+machine code running the old version. Every compiled function therefore caches under a directory
+named by a hash of the sources of the *compiled closure*: the modules that use Numba and every
+project module they import, transitively. Editing anything else (a command's help text, a report)
+keeps the cache; editing anything compiled code can see starts a fresh one.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import re
 import sys
 from pathlib import Path
 
-_PACKAGES = ("lucontrol_env", "baselines")
+_PACKAGES = ("lucontrol_env", "baselines", "benchmarks")
+_ROOT = Path(__file__).resolve().parent.parent
+_NAMES = "|".join(_PACKAGES)
+_IMPORT = re.compile(
+    rf"^[ \t]*(?:from[ \t]+((?:{_NAMES})[\w.]*)[ \t]+import[ \t]+\(?([\w, \t\n]+)\)?"
+    rf"|import[ \t]+((?:{_NAMES})[\w.]*))",
+    re.MULTILINE,
+)
+#: A module that compiles code: a Numba decorator or intrinsic.
+_COMPILES = re.compile(r"@(?:numba\.)?(?:njit|jit|intrinsic|vectorize)\b|\brecompiled\(")
 
 
-def source_hash() -> str:
-    """SHA-256 (first 16 hex digits) over the Python sources of the compiled packages."""
-    root = Path(__file__).resolve().parent.parent
-    digest = hashlib.sha256()
+def _module_files(root: Path) -> dict[str, Path]:
+    """Dotted module name -> source file, for every module of the packages under ``root``."""
+    files: dict[str, Path] = {}
     for package in _PACKAGES:
-        for path in sorted((root / package).rglob("*.py")):
-            digest.update(str(path.relative_to(root)).encode())
-            digest.update(path.read_bytes())
+        for path in (root / package).rglob("*.py"):
+            parts = path.relative_to(root).with_suffix("").parts
+            if parts[-1] == "__init__":
+                parts = parts[:-1]
+            files[".".join(parts)] = path
+    return files
+
+
+def _imports(source: str, modules: dict[str, Path]) -> set[str]:
+    """The project modules ``source`` imports: ``from X import a`` is ``X.a`` when that is a
+    module, else ``X``; ``import X`` is ``X``."""
+    found: set[str] = set()
+    for m in _IMPORT.finditer(source):
+        base = m.group(1) or m.group(3)
+        names = [n.strip().split(" as ")[0] for n in (m.group(2) or "").split(",") if n.strip()]
+        submodules = {f"{base}.{n}" for n in names} & modules.keys()
+        found |= submodules
+        if len(submodules) < len(names) or not names:
+            found.add(base)
+    return found & modules.keys()
+
+
+def compiled_closure(root: Path = _ROOT) -> list[str]:
+    """The modules whose sources the compiled code depends on: every module that compiles code
+    (a Numba decorator), and every project module those import, transitively (sorted)."""
+    modules = _module_files(root)
+    sources = {name: path.read_text(encoding="utf-8") for name, path in modules.items()}
+    todo = [name for name, text in sources.items() if _COMPILES.search(text)]
+    seen: set[str] = set()
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        todo.extend(_imports(sources[name], modules) - seen)
+    return sorted(seen)
+
+
+def source_hash(root: Path = _ROOT) -> str:
+    """SHA-256 (first 16 hex digits) over the sources of :func:`compiled_closure`."""
+    modules = _module_files(root)
+    digest = hashlib.sha256()
+    for name in compiled_closure(root):
+        digest.update(name.encode())
+        digest.update(modules[name].read_bytes())
     return digest.hexdigest()[:16]
 
 

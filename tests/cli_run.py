@@ -11,12 +11,12 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def run_lucontrol(*args: str, timeout: float = 600) -> subprocess.CompletedProcess:
-    """``python -m lucontrol_env.cli ARGS`` from the repository root, output captured as text."""
+    """``python -m benchmarks.cli ARGS`` from the repository root, output captured as text."""
     env = dict(os.environ)
     env.pop("LUCONTROL_DEBUG", None)
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO), env.get("PYTHONPATH")]))
     return subprocess.run(
-        [sys.executable, "-m", "lucontrol_env.cli", *args],
+        [sys.executable, "-m", "benchmarks.cli", *args],
         capture_output=True,
         text=True,
         timeout=timeout,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lucontrol_env.airframe import load_airframe
+from lucontrol_env.model.airframe import load_airframe
 
 
 @pytest.fixture(scope="session")

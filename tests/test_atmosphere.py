@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from numba import njit
 
-from lucontrol_env.atmosphere import (
+from lucontrol_env.model.atmosphere import (
     EARTH_RADIUS_FT,
     MAX_ALTITUDE_FT,
     MIN_ALTITUDE_FT,

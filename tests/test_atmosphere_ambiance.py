@@ -1,4 +1,4 @@
-"""The US Standard Atmosphere 1976 of :mod:`lucontrol_env.atmosphere` against ``ambiance``.
+"""The US Standard Atmosphere 1976 of :mod:`lucontrol_env.model.atmosphere` against ``ambiance``.
 
 ``ambiance`` implements the ICAO Standard Atmosphere 1993, which is the US 1976 atmosphere up to
 32 km geopotential (about 105,000 ft, the top of our model). It takes geometric altitude in m and
@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lucontrol_env import atmosphere
+from lucontrol_env.model import atmosphere
 
 ambiance = pytest.importorskip("ambiance")
 

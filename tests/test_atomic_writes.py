@@ -1,6 +1,6 @@
 """Nothing a user saved is lost or half written.
 
-Every file the CLI writes goes through :mod:`lucontrol_env.commands._common`'s ``atomic_write_*``:
+Every file the CLI writes goes through :mod:`lucontrol_env.io`'s ``atomic_write_*``:
 the bytes go to a temporary file beside the target, are flushed to disk, and the temporary file is
 renamed over the target. These tests interrupt that (a failing rename, a disk that fills midway, a
 Ctrl-C) and check that the previous file is intact and no temporary file is left; then they fly
@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lucontrol_env.commands import _common
-from lucontrol_env.commands._common import (
+from lucontrol_env import io as _common
+from lucontrol_env.io import (
     atomic_write_bytes,
     atomic_write_files,
     atomic_write_text,
@@ -172,7 +172,7 @@ def test_target_that_is_a_directory_is_refused_cleanly(tmp_path):
 
 # ------------------------------------------------------------------------------ the commands
 def _main(argv: list[str], capsys) -> tuple[int, str]:
-    from lucontrol_env.cli import main
+    from benchmarks.cli import main
 
     capsys.readouterr()
     try:
@@ -215,9 +215,9 @@ def small_reference():
     """A 2 s flight of the run-time model from Challenge 1's trim, tabulated like the climb."""
     import gymnasium as gym
 
-    from lucontrol_env.airframe import load_airframe
-    from lucontrol_env.climb_data import tabulate
-    from lucontrol_env.integrate import simulate
+    from lucontrol_env.model.airframe import load_airframe
+    from lucontrol_env.model.integrate import simulate
+    from lucontrol_env.tasks.climb_data import tabulate
 
     af = load_airframe()
     ref = gym.make("LuChallenge1-v0").unwrapped.reference
@@ -230,7 +230,7 @@ def small_reference():
 def test_climb_reference_interrupted_keeps_the_previous_pair_loadable(
     tmp_path, monkeypatch, small_reference, how
 ):
-    from lucontrol_env.climb_data import load_climb_reference, save_climb_reference
+    from lucontrol_env.tasks.climb_data import load_climb_reference, save_climb_reference
 
     npz, manifest = save_climb_reference(small_reference, tmp_path / "climb.npz")
     before = npz.read_bytes(), manifest.read_bytes()
@@ -248,7 +248,7 @@ def test_climb_reference_interrupted_keeps_the_previous_pair_loadable(
 
 def test_climb_plot_goes_through_the_atomic_writer(tmp_path, monkeypatch, small_reference):
     pytest.importorskip("matplotlib")
-    from lucontrol_env.commands.trajopt import plot_climb
+    from benchmarks.cli.trajopt import plot_climb
 
     plot = tmp_path / "climb.png"
     plot.write_bytes(OLD)
@@ -297,7 +297,7 @@ def test_replay_buffer_checkpoint_interrupted_leaves_no_temporary(tmp_path, monk
 # ------------------------------------------------------------------------------ no bypass
 #: Calls that write a file when their first argument is a path rather than an in-memory buffer.
 _WRITERS = {"savefig", "save", "save_replay_buffer", "savez", "savez_compressed", "dump", "ZipFile"}
-_HELPER = REPO / "lucontrol_env" / "commands" / "_common.py"
+_HELPER = REPO / "lucontrol_env" / "io.py"
 _BUILDER = REPO / "lucontrol_env" / "data" / "build_tables.py"
 
 
@@ -381,7 +381,7 @@ def test_the_scan_finds_a_direct_write(tmp_path):
 
 def test_every_file_the_code_writes_goes_through_the_atomic_helpers():
     direct = [w for p in _sources() for w in _direct_writes(p)]
-    assert direct == [], "write these through lucontrol_env.commands._common.atomic_write_*"
+    assert direct == [], "write these through lucontrol_env.io.atomic_write_*"
 
 
 def test_table_builder_writes_atomically():

@@ -22,10 +22,10 @@ import pytest
 from cli_run import run_lucontrol
 
 import lucontrol_env
-from lucontrol_env import climb_data
-from lucontrol_env.airframe import MANIFEST_FILE, TABLES_FILE, TableFileError, load_airframe
-from lucontrol_env.climb_data import load_climb_reference, save_climb_reference, tabulate
-from lucontrol_env.integrate import simulate
+from lucontrol_env.model.airframe import MANIFEST_FILE, TABLES_FILE, TableFileError, load_airframe
+from lucontrol_env.model.integrate import simulate
+from lucontrol_env.tasks import climb_data
+from lucontrol_env.tasks.climb_data import load_climb_reference, save_climb_reference, tabulate
 
 REPO = Path(__file__).resolve().parents[1]
 ENV = "LuChallenge1-v0"
@@ -236,7 +236,7 @@ def _reference_fields(ref) -> dict:
     ids=lambda v: str(v)[:40],
 )
 def test_a_reference_with_wrong_shapes_or_values_is_refused(edit, match):
-    from lucontrol_env.references import Reference
+    from lucontrol_env.tasks.references import Reference
 
     fields = _reference_fields(make().reference)
     fields["control"] = np.zeros((fields["state"].shape[0], 2))
@@ -730,7 +730,7 @@ def _check_one_line(returncode: int, stderr: str, fragment: str) -> None:
 @pytest.mark.parametrize("case", _case_names())
 def test_bad_command_line_exits_2_with_one_line(cli_cases, case, capsys, monkeypatch):
     """In-process: ``main`` returns 2 (or argparse exits 2) with one line and raises nothing."""
-    from lucontrol_env.cli import main
+    from benchmarks.cli import main
 
     monkeypatch.delenv("LUCONTROL_DEBUG", raising=False)
     argv, fragment = cli_cases[case]
@@ -754,7 +754,7 @@ def test_env_ids_of_the_cli_are_the_registered_ones():
 
 def test_train_hyperparameter_that_is_not_yaml(capsys, monkeypatch):
     pytest.importorskip("stable_baselines3")
-    from lucontrol_env.cli import main
+    from benchmarks.cli import main
 
     monkeypatch.delenv("LUCONTROL_DEBUG", raising=False)
     argv = ["train", "--algo", "ppo", "--env", ENV, "--timesteps", "10", "--hp", "learning_rate=["]

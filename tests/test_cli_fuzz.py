@@ -20,7 +20,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from lucontrol_env.cli import main
+from benchmarks.cli import main
 
 ENV = "LuChallenge1-v0"
 TIME_LIMIT_S = 60

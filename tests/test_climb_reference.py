@@ -10,10 +10,10 @@ import pytest
 from cli_run import run_lucontrol
 
 import lucontrol_env  # noqa: F401
-from lucontrol_env.airframe import load_airframe
-from lucontrol_env.climb_data import CLIMB_MANIFEST, load_climb_reference
-from lucontrol_env.integrate import simulate
-from lucontrol_env.state import IH
+from lucontrol_env.model.airframe import load_airframe
+from lucontrol_env.model.integrate import simulate
+from lucontrol_env.model.state import IH
+from lucontrol_env.tasks.climb_data import CLIMB_MANIFEST, load_climb_reference
 
 DEG = np.pi / 180
 

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 import lucontrol_env  # noqa: F401
-from lucontrol_env.airframe import load_airframe
 from lucontrol_env.data.airframe_design import DESIGN
 from lucontrol_env.data.build_tables import build
-from lucontrol_env.trim import solve_trim
+from lucontrol_env.model.airframe import load_airframe
+from lucontrol_env.model.trim import solve_trim
 
 
 @pytest.fixture(scope="module")

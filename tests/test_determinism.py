@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 import lucontrol_env
-from lucontrol_env.climb_data import CLIMB_FILE
+from lucontrol_env.tasks.climb_data import CLIMB_FILE
 
 REPO = Path(__file__).resolve().parents[1]
 ENV = "LuChallenge1-v0"

@@ -18,7 +18,7 @@ from cli_run import run_lucontrol
 ray = pytest.importorskip("ray")
 
 from benchmarks.distributed import ray_leaderboard, ray_monte_carlo, shard_bounds  # noqa: E402
-from benchmarks.leaderboard import LeaderboardConfig, run_leaderboard  # noqa: E402
+from benchmarks.leaderboard.runner import LeaderboardConfig, run_leaderboard  # noqa: E402
 from benchmarks.monte_carlo import batched_monte_carlo  # noqa: E402
 
 STATS = ("E_bar_mean_ft", "E_bar_p95_ft", "E_bar_worst_ft", "E_max_worst_ft", "failure_rate")
@@ -167,7 +167,7 @@ def test_without_ray_the_ray_backend_says_how_to_install_it() -> None:
     import subprocess
 
     code = (
-        "import sys; sys.modules['ray'] = None; from lucontrol_env.cli import main; "
+        "import sys; sys.modules['ray'] = None; from benchmarks.cli import main; "
         "raise SystemExit(main(['montecarlo', '--n', '4', '--backend', 'ray']))"
     )
     repo = Path(__file__).resolve().parents[1]

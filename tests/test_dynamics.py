@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lucontrol_env.airframe import G_FPS2, aero_coefficients, thrust_lbf
-from lucontrol_env.atmosphere import density_slug_ft3, speed_of_sound_fps
-from lucontrol_env.dynamics import state_derivative, state_derivative_nominal
-from lucontrol_env.integrate import MAX_SUBSTEP_S, simulate
-from lucontrol_env.wind import WIND_PAPER, make_wind, wind_at
+from lucontrol_env.model.airframe import G_FPS2, aero_coefficients, thrust_lbf
+from lucontrol_env.model.atmosphere import density_slug_ft3, speed_of_sound_fps
+from lucontrol_env.model.dynamics import state_derivative, state_derivative_nominal
+from lucontrol_env.model.integrate import MAX_SUBSTEP_S, simulate
+from lucontrol_env.model.wind import WIND_PAPER, make_wind, wind_at
 
 DEG = np.pi / 180
 
@@ -141,7 +141,7 @@ def test_production_step_over_the_whole_climb(airframe):
     hold, rtol 1e-10), give altitudes within 0.05 ft of each other over all 59 s."""
     from scipy.integrate import solve_ivp
 
-    from lucontrol_env.climb_data import load_climb_reference
+    from lucontrol_env.tasks.climb_data import load_climb_reference
 
     ref = load_climb_reference()
     u = ref.control[:-1]

@@ -5,15 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lucontrol_env.airframe import load_airframe, thrust_lbf
-from lucontrol_env.climb_data import load_climb_reference
-from lucontrol_env.energy_state import (
+from lucontrol_env.model.airframe import load_airframe, thrust_lbf
+from lucontrol_env.model.energy_state import (
     energy_climb_estimate,
     energy_height_ft,
     specific_excess_power_fps,
 )
-from lucontrol_env.state import IH, IV
-from lucontrol_env.trim import solve_trim
+from lucontrol_env.model.state import IH, IV
+from lucontrol_env.model.trim import solve_trim
+from lucontrol_env.tasks.climb_data import load_climb_reference
 
 
 @pytest.fixture(scope="module")

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import lucontrol_env
-from lucontrol_env.observation import OBS_DIM, decode_observation
-from lucontrol_env.state import IH, IV
+from lucontrol_env.model.state import IH, IV
+from lucontrol_env.sim.observation import OBS_DIM, decode_observation
 
 DEG = np.pi / 180
 

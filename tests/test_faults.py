@@ -95,7 +95,7 @@ def _start(argv: list[str], out: Path, log: Path) -> subprocess.Popen:
     env.pop("LUCONTROL_DEBUG", None)
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO), env.get("PYTHONPATH")]))
     return subprocess.Popen(
-        [sys.executable, "-m", "lucontrol_env.cli", *argv, "--out", str(out)],
+        [sys.executable, "-m", "benchmarks.cli", *argv, "--out", str(out)],
         stdout=subprocess.DEVNULL,
         stderr=log.open("w"),
         env=env,

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import lucontrol_env  # noqa: F401
-from lucontrol_env.kernel import GROUND_ALTITUDE_FT
-from lucontrol_env.state import IH, STATE_LOWER
+from lucontrol_env.model.state import IH, STATE_LOWER
+from lucontrol_env.sim.kernel import GROUND_ALTITUDE_FT
 
 DIVE = np.array([1.0, -1.0], dtype=np.float32)  # full nose-down stabilator, idle
 

@@ -8,9 +8,9 @@ import json
 import numpy as np
 import pytest
 
-from benchmarks.leaderboard import LeaderboardConfig, rank, run_leaderboard
-from benchmarks.leaderboard_report import markdown, public, write_outputs
-from lucontrol_env.cli import main
+from benchmarks.cli import main
+from benchmarks.leaderboard.report import markdown, public, write_outputs
+from benchmarks.leaderboard.runner import LeaderboardConfig, rank, run_leaderboard
 
 
 class NoseDownPolicy:

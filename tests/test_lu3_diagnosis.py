@@ -8,7 +8,7 @@ import json
 
 import pytest
 
-from benchmarks.lu3_diagnosis import diagnose, public, report_lines, write_figure
+from benchmarks.reproduction.lu3_diagnosis import diagnose, public, report_lines, write_figure
 
 
 @pytest.fixture(scope="module")

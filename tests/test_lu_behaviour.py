@@ -9,9 +9,9 @@ import pytest
 import lucontrol_env  # noqa: F401
 from baselines.lu import make_controller
 from baselines.registry import make_policy, policy_names
-from benchmarks.reproduction import climb_available, model_flight_reference
+from benchmarks.reproduction.flights import climb_available, model_flight_reference
 from lucontrol_env.envs import LuFlightEnv
-from lucontrol_env.rollout import fly
+from lucontrol_env.envs.rollout import fly
 
 
 def test_registered() -> None:

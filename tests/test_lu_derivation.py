@@ -13,9 +13,9 @@ import lucontrol_env  # noqa: F401
 from baselines import lu_law
 from baselines.lu import make_controller
 from baselines.lu_model import W_B0, W_U, W_X, new_work, prepare_terms
-from lucontrol_env.airframe import load_airframe
-from lucontrol_env.dynamics import state_derivative_nominal
-from lucontrol_env.observation import decode_observation
+from lucontrol_env.model.airframe import load_airframe
+from lucontrol_env.model.dynamics import state_derivative_nominal
+from lucontrol_env.sim.observation import decode_observation
 
 AF = load_airframe()
 LOWER, UPPER = AF.control_lower, AF.control_upper
@@ -106,7 +106,7 @@ def test_closed_form_equals_numerical_minimiser(
     from the Taylor predictions, on random states near a flight of the model, whenever that
     minimiser lies inside the control box and the table cell of the current control (where the
     control-affine form is exact)."""
-    from benchmarks.reproduction import model_flight_reference
+    from benchmarks.reproduction.flights import model_flight_reference
     from lucontrol_env.envs import LuFlightEnv
 
     env = LuFlightEnv(model_flight_reference(duration_s=20.0), control_dt_s=0.02)

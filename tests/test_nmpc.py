@@ -8,7 +8,7 @@ import pytest
 
 import lucontrol_env  # noqa: F401
 from baselines.registry import make_policy
-from lucontrol_env.rollout import fly
+from lucontrol_env.envs.rollout import fly
 
 #: 4 s of a 60 ft climb with tau_h = 3 s at 20,000 ft, Mach 0.8.
 GENTLE = dict(h0_ft=20000.0, mach0=0.8, hf_ft=20060.0, machf=0.8, tau_h_s=3.0, duration_s=4.0)
@@ -47,7 +47,7 @@ def test_nmpc_takes_a_batch_and_returns_actions_in_range():
 
 def test_nmpc_without_the_env_previews_eq37_from_the_observation():
     from baselines.nmpc import NMPCPolicy
-    from lucontrol_env.observation import decode_observation
+    from lucontrol_env.sim.observation import decode_observation
 
     env = gym.make("LuPointToPoint-v0", **GENTLE)
     obs, _ = env.reset(seed=0)

@@ -41,7 +41,7 @@ def test_tiny_oracle_converges_and_its_replay_agrees(tiny_oracle):
 @pytest.mark.parametrize("policy", ["trim-hold", "lu1", "lu3"])
 def test_tiny_oracle_is_never_worse_than_a_feasible_controller(tiny_oracle, policy):
     from baselines.registry import make_policy
-    from lucontrol_env.rollout import fly
+    from lucontrol_env.envs.rollout import fly
 
     env = gym.make("LuPointToPoint-v0", **TINY)
     record = fly(env, make_policy(policy, "LuPointToPoint-v0", env))

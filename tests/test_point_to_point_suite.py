@@ -7,7 +7,7 @@ import gymnasium as gym
 import numpy as np
 
 import lucontrol_env  # noqa: F401
-from lucontrol_env.point_to_point_suite import (
+from lucontrol_env.tasks.point_to_point_suite import (
     ALTITUDE_RANGE_FT,
     KINDS,
     MACH_RANGE,
@@ -44,8 +44,8 @@ def test_cases_carry_their_task_arguments():
 
 
 def test_stored_bounds_belong_to_this_suite_and_these_tables():
-    from lucontrol_env.airframe import load_airframe
-    from lucontrol_env.point_to_point_suite import load_bounds
+    from lucontrol_env.model.airframe import load_airframe
+    from lucontrol_env.tasks.point_to_point_suite import load_bounds
 
     doc = load_bounds()
     assert doc["tables_sha256"] == load_airframe().tables_sha256, (
@@ -65,7 +65,7 @@ def test_stored_bounds_belong_to_this_suite_and_these_tables():
 
 
 def test_oracle_ratios_count_limits_and_failures():
-    from benchmarks.oracle_scores import entry_ratios
+    from benchmarks.leaderboard.oracle_scores import entry_ratios
 
     bounds = {
         "a": {"oracle": {"E_max_ft": 10.0, "E_bar_ft": 2.0, "challenge_limits_attainable": True}},
@@ -90,7 +90,7 @@ def test_oracle_ratios_count_limits_and_failures():
 
 def test_lu3_gamma_climbs_where_lu3_does_not():
     from baselines.registry import make_policy
-    from lucontrol_env.rollout import fly
+    from lucontrol_env.envs.rollout import fly
 
     task = dict(h0_ft=20000.0, mach0=0.8, hf_ft=20200.0, machf=0.8, tau_h_s=5.0, duration_s=20.0)
     out = {}

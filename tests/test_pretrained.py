@@ -17,8 +17,8 @@ import lucontrol_env  # noqa: E402, F401
 from baselines.pretrained import PRETRAINED_DIR, pretrained_info, pretrained_names  # noqa: E402
 from baselines.registry import make_policy, policy_names  # noqa: E402
 from baselines.sb3_loading import load_sb3_policy  # noqa: E402
-from lucontrol_env.cli import main  # noqa: E402
-from lucontrol_env.rollout import fly  # noqa: E402
+from benchmarks.cli import main  # noqa: E402
+from lucontrol_env.envs.rollout import fly  # noqa: E402
 
 NAMES = pretrained_names()
 MAX_ZIP_BYTES = 5 * 1024 * 1024
@@ -43,7 +43,7 @@ def test_metadata_records_how_each_agent_was_made(name):
 def _env_for(meta):
     env_id = meta["env_ids"][0] if meta.get("env_ids") else meta["env_id"]
     if "Climb" in env_id:
-        pytest.importorskip("lucontrol_env.climb_data").load_climb_reference()
+        pytest.importorskip("lucontrol_env.tasks.climb_data").load_climb_reference()
     return env_id
 
 

@@ -7,8 +7,8 @@ rates, wind and aerodynamic scale; the invariants:
   finite;
 * every episode runs to the end of its reference (truncated) or terminates with a named reason;
 * a perturbation beyond its documented range is a ValueError naming the key;
-* table look-ups beyond an edge hold the edge value (:mod:`lucontrol_env.interp`,
-  :mod:`lucontrol_env.airframe`), so the model never extrapolates;
+* table look-ups beyond an edge hold the edge value (:mod:`lucontrol_env.model.interp`,
+  :mod:`lucontrol_env.model.airframe`), so the model never extrapolates;
 * no thrust from nothing: with idle throttle and level attitude the aircraft decelerates, and the
   specific energy ``E_s = h + V^2 / (2 g)`` never rises faster than the available thrust power
   ``V T / W`` allows.
@@ -27,22 +27,22 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import lucontrol_env
-from lucontrol_env.airframe import (
+from lucontrol_env.model.airframe import (
     G_FPS2,
     aero_coefficients,
     load_airframe,
     pitch_damping_per_rad,
     thrust_lbf,
 )
-from lucontrol_env.atmosphere import speed_of_sound_fps
-from lucontrol_env.climb_data import CLIMB_FILE
-from lucontrol_env.dynamics import state_derivative_nominal
-from lucontrol_env.interp import interp1, locate
-from lucontrol_env.kernel import STATUS_REASONS
-from lucontrol_env.scenarios import PERTURBATION_KEYS
-from lucontrol_env.state import IALPHA, IH, ITHETA, IV, STATE_LOWER, STATE_UPPER
-from lucontrol_env.trim import solve_trim
-from lucontrol_env.wind import make_wind
+from lucontrol_env.model.atmosphere import speed_of_sound_fps
+from lucontrol_env.model.dynamics import state_derivative_nominal
+from lucontrol_env.model.interp import interp1, locate
+from lucontrol_env.model.state import IALPHA, IH, ITHETA, IV, STATE_LOWER, STATE_UPPER
+from lucontrol_env.model.trim import solve_trim
+from lucontrol_env.model.wind import make_wind
+from lucontrol_env.sim.kernel import STATUS_REASONS
+from lucontrol_env.tasks.climb_data import CLIMB_FILE
+from lucontrol_env.tasks.scenarios import PERTURBATION_KEYS
 
 ENV_IDS = [e for e in lucontrol_env.ENV_IDS if e != "LuClimb-v0" or CLIMB_FILE.exists()]
 AIRFRAME = load_airframe()

@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 from cli_run import run_lucontrol
 
-from benchmarks.reproduction import CONTROL_DT_S
-from lucontrol_env.suites import SUITES, monte_carlo, suite
+from benchmarks.reproduction.flights import CONTROL_DT_S
+from lucontrol_env.tasks.suites import SUITES, monte_carlo, suite
 
 ROOT = Path(__file__).resolve().parents[1]
 

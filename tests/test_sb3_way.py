@@ -18,7 +18,7 @@ from stable_baselines3.common.vec_env import VecNormalize  # noqa: E402
 
 import lucontrol_env  # noqa: E402, F401 - registers the ids
 from baselines.pretrained import load_pretrained, pretrained_info, pretrained_names  # noqa: E402
-from lucontrol_env.rollout import fly  # noqa: E402
+from lucontrol_env.envs.rollout import fly  # noqa: E402
 
 AGENTS = pretrained_names()
 
@@ -116,8 +116,8 @@ def test_sb3_load_and_evaluate_policy_fly_as_lucontrol_does(name):
 @pytest.mark.slow
 @pytest.mark.parametrize("name", AGENTS)
 def test_sb3_way_gives_the_leaderboard_numbers_on_whole_flights(name):
-    from benchmarks.leaderboard import fly_cases
-    from lucontrol_env.suites import Case
+    from benchmarks.leaderboard.runner import fly_cases
+    from lucontrol_env.tasks.suites import Case
 
     meta = pretrained_info(name)
     spec = meta["sb3_env"]

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from benchmarks.seed_stats import algorithm_runs, penalised_e_bar, seed_statistics
+from benchmarks.leaderboard.seed_stats import algorithm_runs, penalised_e_bar, seed_statistics
 
 
 def _case(e_bar, e_max, outcome="finished", flown=100.0, duration=100.0):

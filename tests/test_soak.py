@@ -36,7 +36,7 @@ def _rss_kib() -> int:
 
 def _configs() -> list[tuple[str, dict]]:
     import lucontrol_env
-    from lucontrol_env.climb_data import CLIMB_FILE
+    from lucontrol_env.tasks.climb_data import CLIMB_FILE
 
     configs = [
         ("LuChallenge1-v0", {"control_dt_s": 0.02, "randomisation": "paper"}),

@@ -101,7 +101,7 @@ def test_bad_sweep_arguments_exit_2_with_one_line(args: tuple[str, ...], message
 def test_two_algorithms_three_seeds_resumed_after_the_driver_is_killed(tmp_path: Path) -> None:
     out = tmp_path / "sweep"
     args = [
-        sys.executable, "-m", "lucontrol_env.cli", "sweep", "--backend", "ray",
+        sys.executable, "-m", "benchmarks.cli", "sweep", "--backend", "ray",
         "--algo", "ppo,sac", "--seeds", "0-2", *SHORT, "--timesteps", "2048", *SAC_SHORT,
         *SCORE, "--out", str(out),
     ]  # fmt: skip

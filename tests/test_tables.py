@@ -8,8 +8,8 @@ from dataclasses import fields
 import numpy as np
 import pytest
 
-from lucontrol_env.airframe import MANIFEST_FILE, TABLES_FILE, file_sha256
 from lucontrol_env.data import build_tables
+from lucontrol_env.model.airframe import MANIFEST_FILE, TABLES_FILE, file_sha256
 
 _DEG = np.pi / 180.0
 

@@ -95,7 +95,7 @@ def test_wide_reward_keeps_a_gradient_at_large_altitude_errors():
 
 
 def test_climb_randomisation_keeps_the_aircraft_above_ground():
-    from lucontrol_env.scenarios import parse_randomisation
+    from lucontrol_env.tasks.scenarios import parse_randomisation
 
     for algo in ALGOS:
         entry = split_entry(read_entry(HYPERPARAMS_DIR / f"{algo}.yml", "LuClimb-v0"))
@@ -170,7 +170,7 @@ def test_resume_without_a_run_is_a_clear_error(tmp_path):
 
 
 def test_cli_train_bad_env_exits_2(capsys):
-    from lucontrol_env.cli import main
+    from benchmarks.cli import main
 
     assert main(["train", "--algo", "ppo", "--env", "NoSuchEnv-v0"]) == 2
     err = capsys.readouterr().err.strip().splitlines()

@@ -9,7 +9,7 @@ import pytest
 
 pytest.importorskip("casadi")
 
-from lucontrol_env import atmosphere  # noqa: E402
+from lucontrol_env.model import atmosphere  # noqa: E402
 from lucontrol_env.trajopt import solve_bryson_f4  # noqa: E402
 from lucontrol_env.trajopt._casadi import require_casadi  # noqa: E402
 from lucontrol_env.trajopt.bryson_f4 import load_bryson_f4_data, mach_history  # noqa: E402

@@ -7,11 +7,11 @@ import pytest
 
 pytest.importorskip("casadi")
 
-from lucontrol_env.airframe import aero_coefficients, load_airframe  # noqa: E402
-from lucontrol_env.atmosphere import density_slug_ft3, speed_of_sound_fps  # noqa: E402
-from lucontrol_env.integrate import simulate  # noqa: E402
-from lucontrol_env.kernel import GROUND_ALTITUDE_FT  # noqa: E402
-from lucontrol_env.state import STATE_NAMES  # noqa: E402
+from lucontrol_env.model.airframe import aero_coefficients, load_airframe  # noqa: E402
+from lucontrol_env.model.atmosphere import density_slug_ft3, speed_of_sound_fps  # noqa: E402
+from lucontrol_env.model.integrate import simulate  # noqa: E402
+from lucontrol_env.model.state import STATE_NAMES  # noqa: E402
+from lucontrol_env.sim.kernel import GROUND_ALTITUDE_FT  # noqa: E402
 from lucontrol_env.trajopt import solve_min_time_climb  # noqa: E402
 from lucontrol_env.trajopt.climb import INITIAL_STATE, attached_flow_alpha_range_rad  # noqa: E402
 

@@ -9,11 +9,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lucontrol_env.airframe import load_airframe
-from lucontrol_env.dynamics import state_derivative_nominal
-from lucontrol_env.envelope import EnvelopeResult, solve_envelope
-from lucontrol_env.state import IALPHA, IH, IQ, ITHETA, IV
-from lucontrol_env.trim import linearise, short_period, solve_trim
+from lucontrol_env.model.airframe import load_airframe
+from lucontrol_env.model.dynamics import state_derivative_nominal
+from lucontrol_env.model.envelope import EnvelopeResult, solve_envelope
+from lucontrol_env.model.state import IALPHA, IH, IQ, ITHETA, IV
+from lucontrol_env.model.trim import linearise, short_period, solve_trim
 
 
 @pytest.fixture(scope="module")

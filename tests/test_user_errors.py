@@ -3,7 +3,7 @@
 Every bad value on the command line gets one line on stderr and exit code 2 (never a traceback,
 never exit 0, never an endless loop), checked before any work; a failed reset or step leaves the
 env usable; numbers that depend on a choice are printed with it; output folders are written as one
-set. The command line is called in-process (``lucontrol_env.cli.main``), each call a real run of
+set. The command line is called in-process (``benchmarks.cli.main``), each call a real run of
 the command up to the point where it refuses.
 """
 
@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 import lucontrol_env  # noqa: F401 - registers the ids
-from lucontrol_env.cli import main
+from benchmarks.cli import main
 
 ENV = "LuChallenge1-v0"
 HAS_SB3 = importlib.util.find_spec("stable_baselines3") is not None
@@ -327,8 +327,8 @@ def test_a_failed_step_leaves_the_env_usable():
 # ------------------------------------------------------------------ numbers with their choices
 def test_reproduce_claim_counts_only_cases_both_controllers_flew():
     """The quick subset flies II on two Table 1 cases: the claim says "of 2", never "5 of 2"."""
-    from benchmarks.reproduction import TABLE1_CONTROLLER_II, load_paper_numbers
-    from benchmarks.reproduction_report import _claims, halving_check
+    from benchmarks.reproduction.flights import TABLE1_CONTROLLER_II, load_paper_numbers
+    from benchmarks.reproduction.report import _claims, halving_check
 
     def flight(e_bar: float) -> dict:
         m = {"finished": True, "E_bar_ft": e_bar, "E_max_ft": 2 * e_bar}
@@ -353,7 +353,7 @@ def test_reproduce_claim_counts_only_cases_both_controllers_flew():
 
 # ------------------------------------------------------------------ output sets
 def test_output_set_is_all_old_or_all_new(tmp_path):
-    from lucontrol_env.commands._output import check_output_dir, output_set
+    from benchmarks.cli._output import check_output_dir, output_set
 
     out = tmp_path / "out"
     with output_set(out) as tmp:
@@ -375,7 +375,7 @@ def test_output_set_is_all_old_or_all_new(tmp_path):
 
 # ------------------------------------------------------------------ help and output for people
 def test_help_is_plain_text_with_defaults_and_a_version(capsys):
-    from lucontrol_env.cli import build_parser
+    from benchmarks.cli import build_parser
 
     parser = build_parser()
     sub = next(a for a in parser._actions if a.dest == "command")
@@ -401,7 +401,7 @@ def test_plain_output_is_rounded(capsys):
 def test_halving_requirement_leaves_out_controller_ii():
     """II's flights are reported, not required: the claim holds when I, III, III-QP and the open
     loop converge, whatever II does."""
-    from benchmarks.reproduction_report import halving_check
+    from benchmarks.reproduction.report import halving_check
 
     def result(section, policy, e_max, of=None):
         job = SimpleNamespace(section=section, case=SimpleNamespace(name="case"), policy=policy)

@@ -8,9 +8,9 @@ import pytest
 from gymnasium.vector import AutoresetMode
 
 import lucontrol_env
-from lucontrol_env.airframe import TableFileError
-from lucontrol_env.observation import OBS_DIM
-from lucontrol_env.vector import VECTOR_ENTRY_POINTS, LuVectorEnv, make_vector_env
+from lucontrol_env.envs.vector_env import VECTOR_ENTRY_POINTS, LuVectorEnv, make_vector_env
+from lucontrol_env.model.airframe import TableFileError
+from lucontrol_env.sim.observation import OBS_DIM
 
 #: Short episodes (truncation every 20 steps) and violent random actions (crashes, departures,
 #: clipping), so every run crosses many autoreset boundaries.
@@ -112,7 +112,7 @@ def test_bit_identical_on_the_parallel_path():
 def test_flat_integrator_is_the_integrator(airframe):
     """Inlining changes no number: the kernel's flat integrator against the same sources compiled
     function by function (fresh, so a stale cache of another module cannot interfere)."""
-    from lucontrol_env import kernel
+    from lucontrol_env.sim import kernel
 
     separate: dict = {}
     for name, (function, callees) in kernel.FLAT_PLAN.items():
@@ -344,7 +344,7 @@ sb3 = pytest.importorskip("stable_baselines3")
 def test_sb3_adapter_matches_dummy_vec_env():
     from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
-    from lucontrol_env.sb3_vec import make_sb3_vec_env
+    from lucontrol_env.envs.sb3_vec import make_sb3_vec_env
 
     n, steps = 5, 60
     env_id, kwargs = CASES["terminations"]
@@ -381,7 +381,7 @@ def test_sb3_adapter_api_and_ppo_learns():
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
-    from lucontrol_env.sb3_vec import LuSB3VecEnv, make_sb3_vec_env
+    from lucontrol_env.envs.sb3_vec import LuSB3VecEnv, make_sb3_vec_env
 
     env = make_sb3_vec_env("LuPointToPoint-v0", 4, seed=0, **SHORT)
     assert env.get_attr("max_episode_steps") == [20] * 4

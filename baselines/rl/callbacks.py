@@ -14,7 +14,7 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
 from baselines.rl.wrappers import METRIC_KEYS
-from lucontrol_env.commands._common import atomic_write_bytes, atomic_write_text
+from lucontrol_env.io import atomic_write_bytes, atomic_write_text
 
 LATEST = "latest.json"
 

@@ -25,7 +25,7 @@ def library_versions() -> dict[str, str]:
 def tables_sha256() -> str | None:
     """SHA-256 of the shipped airframe tables the model was trained on."""
     try:
-        from lucontrol_env.airframe import load_airframe
+        from lucontrol_env.model.airframe import load_airframe
 
         return load_airframe().tables_sha256
     except Exception:  # noqa: BLE001 - metadata must not fail training

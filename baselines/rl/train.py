@@ -12,7 +12,7 @@ The wrapper stack, from the inside out (each env copy):
 3. SB3 ``Monitor`` - episode return and length (and the metrics) in ``monitor.csv``;
 4. ``DummyVecEnv`` of ``n_envs`` copies; or, when ``vectorization`` allows (``auto``,
    ``native``) and there is one env id, LuControl's batched vector env through its SB3 adapter
-   (:mod:`lucontrol_env.sb3_vec`; one compiled step for all copies) with the batched wrappers of
+   (:mod:`lucontrol_env.envs.sb3_vec`; one compiled step for all copies) with the batched wrappers of
    :mod:`baselines.rl.vec_wrappers` in place of 2 and ``VecMonitor`` in place of 3 (no
    ``monitor.csv``);
 5. ``VecNormalize`` when the entry says ``normalize`` (see the YAML files for why), whose statistics
@@ -51,7 +51,7 @@ from baselines.rl.metadata import (
     train_command,
 )
 from baselines.rl.zoo import ZooEntry, import_object, read_entry, split_entry
-from lucontrol_env.commands._common import atomic_write_bytes, atomic_write_text, to_jsonable
+from lucontrol_env.io import atomic_write_bytes, atomic_write_text, to_jsonable
 
 MODEL_FILE = "model.zip"
 VECNORM_SUFFIX = "_vecnormalize.pkl"
@@ -134,7 +134,7 @@ def _native_vec_env(env_ids: list[str], entry: ZooEntry, n_envs: int, seed: int)
     if len(env_ids) != 1:
         return None
     try:
-        from lucontrol_env.sb3_vec import make_sb3_vec_env
+        from lucontrol_env.envs.sb3_vec import make_sb3_vec_env
     except ImportError:
         return None
     from baselines.rl.vec_wrappers import VEC_EQUIVALENTS
@@ -174,7 +174,7 @@ def make_vec_env(
             return venv
         if mode == "native":
             raise ValueError(
-                "vectorization='native' needs lucontrol_env.sb3_vec and a single env id; "
+                "vectorization='native' needs lucontrol_env.envs.sb3_vec and a single env id; "
                 "use --vectorization dummy"
             )
     if monitor_dir is not None:

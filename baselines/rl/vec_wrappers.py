@@ -1,7 +1,7 @@
 """Batched versions of the training wrappers, for LuControl's native vector env.
 
 :func:`baselines.rl.train.make_vec_env` uses them when it trains on
-:func:`lucontrol_env.sb3_vec.make_sb3_vec_env` (one compiled step for all copies) instead of a
+:func:`lucontrol_env.envs.sb3_vec.make_sb3_vec_env` (one compiled step for all copies) instead of a
 ``DummyVecEnv`` of single envs; they compute exactly what the per-env wrappers of
 :mod:`baselines.rl.wrappers` compute.
 """
@@ -20,7 +20,7 @@ from baselines.rl.wrappers import (
     incremental_to_env_action,
     tracking_reward,
 )
-from lucontrol_env.kernel import TERMINAL_PENALTY, W_SMOOTH
+from lucontrol_env.sim.kernel import TERMINAL_PENALTY, W_SMOOTH
 
 _PREV = slice(36, 38)
 

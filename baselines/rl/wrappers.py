@@ -61,7 +61,7 @@ class IncrementalAction(gym.Wrapper):
 class TrainingReward(gym.Wrapper):
     """The reward the agents are trained on: the env's tracking reward made sharper near zero error.
 
-    The env's reward (:mod:`lucontrol_env.kernel`) scores altitude with ``exp(-|e_h| / 200 ft)``,
+    The env's reward (:mod:`lucontrol_env.sim.kernel`) scores altitude with ``exp(-|e_h| / 200 ft)``,
     whose slope at 10 ft of error is a twentieth of its slope at zero; agents trained on it settle
     for tens of feet. The benchmark judges E_bar (Eq. 23), so training adds a narrow altitude term
     and weighs velocity (the Challenge's Mach limit is about 10 ft/s) more:
@@ -122,7 +122,7 @@ def tracking_reward(
 ) -> np.ndarray:
     """The tracking part of :class:`TrainingReward` (or of ``terms``) for observation(s) (40,) or
     (N, 40): ``sum_k w_k exp(-|e_{i_k}| / scale_k)`` over the masked tracking errors."""
-    from lucontrol_env.observation import decode_observation
+    from lucontrol_env.sim.observation import decode_observation
 
     e = np.abs(decode_observation(observation).error)
     return sum(w * np.exp(-e[..., i] / scale) for i, w, scale in terms)

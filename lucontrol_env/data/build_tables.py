@@ -428,7 +428,7 @@ def build(out_dir: Path = DATA_DIR, d: Design = DESIGN) -> tuple[Path, Path]:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     arrays = build_arrays(d)
-    from lucontrol_env.commands._common import atomic_write_files
+    from lucontrol_env.io import atomic_write_files
 
     npz_path, manifest_path = out_dir / TABLES_NAME, out_dir / MANIFEST_NAME
     data = _npz_bytes(arrays)

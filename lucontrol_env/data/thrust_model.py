@@ -37,8 +37,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lucontrol_env.atmosphere import pressure_psf, temperature_r
 from lucontrol_env.data.airframe_design import DESIGN, Design
+from lucontrol_env.model.atmosphere import pressure_psf, temperature_r
 
 DECK_FILE = Path(__file__).resolve().parent / "f100_thrust_deck.json"
 POWERS = ("idle", "military", "max_afterburner")

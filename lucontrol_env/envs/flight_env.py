@@ -9,9 +9,11 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from lucontrol_env.airframe import Airframe, load_airframe
-from lucontrol_env.integrate import substeps_for
-from lucontrol_env.kernel import (
+from lucontrol_env.model.airframe import Airframe, load_airframe
+from lucontrol_env.model.integrate import substeps_for
+from lucontrol_env.model.state import IH, IV, STATE_LOWER, STATE_UPPER
+from lucontrol_env.model.wind import make_wind
+from lucontrol_env.sim.kernel import (
     GROUND_ALTITUDE_FT,
     METRIC_CLIPPED,
     METRIC_EINT,
@@ -47,17 +49,15 @@ from lucontrol_env.kernel import (
     shared_table,
     single_env_step,
 )
-from lucontrol_env.observation import OBS_BOUND, OBS_DIM, encode_into
-from lucontrol_env.references import Reference
-from lucontrol_env.scenarios import (
+from lucontrol_env.sim.observation import OBS_BOUND, OBS_DIM, encode_into
+from lucontrol_env.tasks.references import Reference
+from lucontrol_env.tasks.scenarios import (
     Perturbation,
     RandomisationSpec,
     parse_aero_scale,
     parse_perturbation,
     parse_randomisation,
 )
-from lucontrol_env.state import IH, IV, STATE_LOWER, STATE_UPPER
-from lucontrol_env.wind import make_wind
 
 CHALLENGE_ALTITUDE_LIMIT_FT = 50.0
 CHALLENGE_MACH_LIMIT = 0.01
@@ -134,27 +134,27 @@ def ground_param(ground_altitude_ft: float | None) -> float:
 class LuFlightEnv(gym.Env):
     """Longitudinal flight of the HPA-class fighter along a reference trajectory.
 
-    See the README and :mod:`lucontrol_env.observation` / :mod:`lucontrol_env.kernel` for the
+    See the README and :mod:`lucontrol_env.sim.observation` / :mod:`lucontrol_env.sim.kernel` for the
     observation layout, the action map and the reward. Subclasses only build the reference.
 
     Args:
         reference: The reference trajectory (and nominal initial state).
         perturbation: Offsets of the initial state, keys ``velocity_fps, alpha_deg, theta_deg,
             q_deg_s, altitude_ft``.
-        wind: ``None``, ``"paper"`` (Eq. 32) or a profile (see :func:`lucontrol_env.wind.make_wind`).
+        wind: ``None``, ``"paper"`` (Eq. 32) or a profile (see :func:`lucontrol_env.model.wind.make_wind`).
             With wind the initial airspeed is the nominal (inertial) speed minus the wind.
         aero_scale: Truth-model factor(s) on CL, CD, Cm (``1.3`` or ``0.7`` for the paper's +-30 %).
         control_dt_s: Control interval (s), in (0, 1]; integration sub-steps are at most 0.02 s
-            (:data:`lucontrol_env.integrate.MAX_SUBSTEP_S`).
+            (:data:`lucontrol_env.model.integrate.MAX_SUBSTEP_S`).
         randomisation: ``None``, ``"paper"``, or a :class:`RandomisationSpec` drawn at every reset
             (an explicit ``reset(options=...)`` overrides it for that episode).
         render_mode: ``None`` or ``"rgb_array"``.
         stabilator_rate_limit_deg_s: Optional rate limit (the original model's 24 deg/s); off by default.
         engine_lag_s: Optional first-order engine time constant; off by default.
         ground_altitude_ft: The ground (ft, Eq. 21 datum); the flight crashes below it. Default
-            :data:`lucontrol_env.kernel.GROUND_ALTITUDE_FT` (-35 ft, the runway under the 35 ft
+            :data:`lucontrol_env.sim.kernel.GROUND_ALTITUDE_FT` (-35 ft, the runway under the 35 ft
             screen height); ``None``: no ground, as in the paper's simulation (the flight ends only
-            on leaving the state envelope, :data:`lucontrol_env.state.STATE_LOWER`).
+            on leaving the state envelope, :data:`lucontrol_env.model.state.STATE_LOWER`).
         airframe: Model tables; default the shipped ones.
     """
 
@@ -214,7 +214,7 @@ class LuFlightEnv(gym.Env):
         self._ref_ddot = np.ascontiguousarray(reference.state_ddot)
         self._mask = np.ascontiguousarray(reference.mask, dtype=np.float64)
         # The compiled step reads the shared arrays through one table and keeps the state in one
-        # buffer (layout in lucontrol_env.kernel); the attributes below are views into it.
+        # buffer (layout in lucontrol_env.sim.kernel); the attributes below are views into it.
         self._buf = np.zeros(SINGLE_LEN)
         self._episode_wind = self.wind
         self._bind_buffer()
@@ -378,7 +378,7 @@ class LuFlightEnv(gym.Env):
         """An instrument-style RGB frame: altitude against reference, attitude, controls."""
         if self.render_mode != "rgb_array":
             return None
-        from lucontrol_env.render import draw_frame
+        from lucontrol_env.envs.render import draw_frame
 
         return draw_frame(
             np.asarray(self._history),

@@ -7,10 +7,10 @@ from typing import Any
 
 import numpy as np
 
-from lucontrol_env.airframe import Airframe, load_airframe
-from lucontrol_env.atmosphere import speed_of_sound_fps
 from lucontrol_env.envs.flight_env import LuFlightEnv
-from lucontrol_env.references import Reference, point_to_point_reference
+from lucontrol_env.model.airframe import Airframe, load_airframe
+from lucontrol_env.model.atmosphere import speed_of_sound_fps
+from lucontrol_env.tasks.references import Reference, point_to_point_reference
 
 _DEG = np.pi / 180.0
 #: The paper starts every Challenge task at 5 deg pitch (Sec. VI), its model's trim at the start.
@@ -72,7 +72,7 @@ def _check_options(
         return load_airframe()
     if not isinstance(airframe, Airframe):
         raise ValueError(
-            f"airframe must be an Airframe (lucontrol_env.airframe.load_airframe()); "
+            f"airframe must be an Airframe (lucontrol_env.model.airframe.load_airframe()); "
             f"got {type(airframe).__name__}"
         )
     return airframe
@@ -108,7 +108,7 @@ def _trim(airframe: Airframe, altitude_ft: float, mach: float) -> tuple[float, f
     Raises:
         ValueError: If the airframe has no level trim there.
     """
-    from lucontrol_env.trim import solve_trim
+    from lucontrol_env.model.trim import solve_trim
 
     key = (
         altitude_ft, mach, airframe.tables_sha256, airframe.weight_lbf, airframe.wing_area_ft2,
@@ -223,7 +223,7 @@ class LuClimbEnv(LuFlightEnv):
     """Track the minimum time-to-climb from Eq. 21's state (sea level, 400 ft/s) to 50,000 ft."""
 
     def __init__(self, **kwargs: Any) -> None:
-        from lucontrol_env.climb_data import load_climb_reference
+        from lucontrol_env.tasks.climb_data import load_climb_reference
 
         _check_options("LuClimb-v0", kwargs)
         super().__init__(load_climb_reference(), **kwargs)

@@ -1,6 +1,6 @@
 """Minimum time to climb of the LuControl airframe: the paper's reference trajectory.
 
-The full longitudinal model of :mod:`lucontrol_env.dynamics` (Eqs. 15-20), state
+The full longitudinal model of :mod:`lucontrol_env.model.dynamics` (Eqs. 15-20), state
 ``x = (V_fps, alpha_rad, theta_rad, q_rad_s, h_ft, d_ft)``, controls
 ``u = (stabilator_rad, throttle_deg)``:
 
@@ -24,7 +24,7 @@ Problem (all choices are arguments of :func:`solve_min_time_climb`):
   errors are "mostly due to throttle-setting saturation"); a reference at 135 deg would leave
   none;
 * path: above the ground and a safe-altitude floor, ``h >= h_g + F tanh((d / L)^2)`` with the
-  environments' ground ``h_g = -35 ft`` (:data:`lucontrol_env.kernel.GROUND_ALTITUDE_FT`; the
+  environments' ground ``h_g = -35 ft`` (:data:`lucontrol_env.sim.kernel.GROUND_ALTITUDE_FT`; the
   Eq. 21 state is the 35 ft takeoff screen height) and, by default, ``F = 2,000 ft``,
   ``L = 15,000 ft``; angle of attack inside the attached-flow range, where the tables'
   lift-curve slope is still at least 75 % of its linear value at every Mach
@@ -49,11 +49,11 @@ use. Two smooth surrogates over the *same grids* are available (:mod:`.surrogate
 ``"smooth_linear"`` (the default) is CasADi's smoothed multilinear B-spline, identical to the
 run-time interpolation except within 10 % of a spacing around each grid line where the corner is
 rounded (C1), so the optimum is very nearly a trajectory of the run-time model and the tracking
-correction of :mod:`lucontrol_env.references` stays small; ``"cubic"`` is the not-a-knot cubic
+correction of :mod:`lucontrol_env.tasks.references` stays small; ``"cubic"`` is the not-a-knot cubic
 B-spline through all table points (C2, often fewer IPOPT iterations, but it departs from the
 linear model between points, most near the stall break). The axes are padded with the edge
 value held, the run-time model's own behaviour beyond a table. The atmosphere is the smooth 1976
-standard of :mod:`.smooth_atmosphere` (within 0.1 % of :mod:`lucontrol_env.atmosphere`).
+standard of :mod:`.smooth_atmosphere` (within 0.1 % of :mod:`lucontrol_env.model.atmosphere`).
 """
 
 from __future__ import annotations
@@ -63,8 +63,8 @@ from typing import Any
 
 import numpy as np
 
-from lucontrol_env.airframe import G_FPS2, Airframe
-from lucontrol_env.state import STATE_NAMES
+from lucontrol_env.model.airframe import G_FPS2, Airframe
+from lucontrol_env.model.state import STATE_NAMES
 from lucontrol_env.trajopt._casadi import require_casadi
 from lucontrol_env.trajopt.collocation import (
     CollocationSettings,
@@ -363,22 +363,22 @@ def solve_min_time_climb(
             makes the problem smaller. The paper's reference flies near 127 deg throughout
             and its controllers' remaining errors come from that throttle saturation.
         ground_altitude_ft: The ground, ft in the Eq. 21 datum;
-            :data:`lucontrol_env.kernel.GROUND_ALTITUDE_FT` (-35 ft) when ``None``. A ground at
+            :data:`lucontrol_env.sim.kernel.GROUND_ALTITUDE_FT` (-35 ft) when ``None``. A ground at
             0 makes the problem ill-posed (see the module docstring).
         max_iterations: IPOPT iteration limit of each solve.
-        airframe: The airframe; :func:`lucontrol_env.airframe.load_airframe` when ``None``.
+        airframe: The airframe; :func:`lucontrol_env.model.airframe.load_airframe` when ``None``.
 
     Returns:
-        The optimum with states in the layout of :mod:`lucontrol_env.state` and controls
+        The optimum with states in the layout of :mod:`lucontrol_env.model.state` and controls
         ``(stabilator_rad, throttle_deg)``; ``wall_time_s`` covers both solves;
         ``problem_settings`` records the options, the coarse solve and the wall times.
     """
     if airframe is None:
-        from lucontrol_env.airframe import load_airframe
+        from lucontrol_env.model.airframe import load_airframe
 
         airframe = load_airframe()
     if ground_altitude_ft is None:
-        from lucontrol_env.kernel import GROUND_ALTITUDE_FT
+        from lucontrol_env.sim.kernel import GROUND_ALTITUDE_FT
 
         ground_altitude_ft = GROUND_ALTITUDE_FT
     if alpha_range_deg is None:

@@ -34,10 +34,10 @@ from typing import Any
 
 import numpy as np
 
-from lucontrol_env.airframe import Airframe
-from lucontrol_env.atmosphere import speed_of_sound_fps
-from lucontrol_env.references import Reference
-from lucontrol_env.state import IALPHA, IH, ITHETA, IV, STATE_LOWER, STATE_UPPER
+from lucontrol_env.model.airframe import Airframe
+from lucontrol_env.model.atmosphere import speed_of_sound_fps
+from lucontrol_env.model.state import IALPHA, IH, ITHETA, IV, STATE_LOWER, STATE_UPPER
+from lucontrol_env.tasks.references import Reference
 from lucontrol_env.trajopt._casadi import require_casadi
 from lucontrol_env.trajopt.smooth_model import SmoothModel, build_smooth_model
 

@@ -16,7 +16,7 @@ def plot_oracle(
 ) -> None:
     """Write a PNG: altitude error (optimiser, replay), Mach error, stabilator and throttle."""
     from baselines.plotting import _pyplot
-    from lucontrol_env.commands._common import atomic_write_bytes
+    from lucontrol_env.io import atomic_write_bytes
 
     plt = _pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))

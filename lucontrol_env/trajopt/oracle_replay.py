@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from lucontrol_env.state import IH
+from lucontrol_env.model.state import IH
 from lucontrol_env.trajopt.oracle import OracleSolution
 
 _DEG = np.pi / 180.0
@@ -48,7 +48,7 @@ def tracking_gains(
     m: Any, x_nom: np.ndarray, u_nom: np.ndarray, dt_s: float, n_substeps: int
 ) -> np.ndarray:
     """The time-varying LQR gains ``K_j`` (shape ``(M, 2, 5)``) of the module docstring."""
-    from lucontrol_env.linearise import EPS_U, EPS_X, jacobians_along
+    from lucontrol_env.sim.linearise import EPS_U, EPS_X, jacobians_along
 
     n_steps = x_nom.shape[0]
     a6, b6 = np.empty((n_steps, 6, 6)), np.empty((n_steps, 6, 2))
@@ -173,7 +173,7 @@ def run_oracle(
 
     import lucontrol_env  # noqa: F401 - registers the ids
     from lucontrol_env.envs.flight_env import CHALLENGE_ALTITUDE_LIMIT_FT, CHALLENGE_MACH_LIMIT
-    from lucontrol_env.kernel import GROUND_ALTITUDE_FT
+    from lucontrol_env.sim.kernel import GROUND_ALTITUDE_FT
     from lucontrol_env.trajopt.oracle import OracleProblem, OracleSettings, solve_oracle_refined
 
     settings = settings or OracleSettings()

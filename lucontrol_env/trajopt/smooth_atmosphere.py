@@ -15,7 +15,7 @@ Geometric altitude ``h`` maps to geopotential altitude by ``H = r0 h / (r0 + h)`
 Valid from -5,000 ft to 150,000 ft (layers to 47 km geopotential).
 
 Units: altitude ft, temperature deg R, pressure lbf/ft^2, density slug/ft^3, speed of sound
-ft/s. The physical constants are those of :mod:`lucontrol_env.atmosphere` (the run-time,
+ft/s. The physical constants are those of :mod:`lucontrol_env.model.atmosphere` (the run-time,
 piecewise model); the layer bases and lapse rates are the standard's, converted exactly.
 """
 
@@ -25,14 +25,14 @@ from typing import Any
 
 import numpy as np
 
-from lucontrol_env.atmosphere import (
+from lucontrol_env.model.atmosphere import (
     EARTH_RADIUS_FT,
     GAS_CONSTANT_FT2_S2_R,
     SEA_LEVEL_PRESSURE_PSF,
     SEA_LEVEL_TEMPERATURE_R,
 )
-from lucontrol_env.atmosphere import G0_FPS2 as STANDARD_GRAVITY_FPS2
-from lucontrol_env.atmosphere import GAMMA_AIR as HEAT_CAPACITY_RATIO
+from lucontrol_env.model.atmosphere import G0_FPS2 as STANDARD_GRAVITY_FPS2
+from lucontrol_env.model.atmosphere import GAMMA_AIR as HEAT_CAPACITY_RATIO
 from lucontrol_env.trajopt._casadi import require_casadi
 
 _FT = 0.3048

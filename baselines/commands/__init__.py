@@ -1,1 +1,0 @@
-"""Subcommands of ``lucontrol`` that fly policies."""

@@ -1,0 +1,5 @@
+"""The ``lucontrol`` command line (:mod:`benchmarks.cli.main`), one module per subcommand."""
+
+from benchmarks.cli.main import UsageError, build_parser, main
+
+__all__ = ["UsageError", "build_parser", "main"]

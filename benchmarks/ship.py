@@ -1,0 +1,93 @@
+"""Copy a finished training run into ``baselines/pretrained/`` with its metadata and evaluation.
+
+    python -m benchmarks.ship RUN_DIR NAME [--alias A] [--group G]
+
+writes ``NAME.zip``, ``NAME_vecnormalize.pkl`` (if any) and ``NAME.json``: the run's ``model.json``
+(command, seed, timesteps, wall time, library versions, env kwargs, hyperparameters) plus
+``name``, ``aliases``, ``group``, ``sb3_env`` (the id and kwargs of the agent's own env, see
+:func:`baselines.pretrained.sb3_env`) and ``eval``: the shipped files flown (through
+:func:`baselines.sb3_loading.load_sb3_policy`, as users will) on the nominal case of each env it was
+trained on and on ``n_mc`` seeded random combined perturbations of it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from baselines.pretrained import PRETRAINED_DIR, sb3_env
+from lucontrol_env.io import atomic_write_text, to_jsonable
+
+
+def evaluate_shipped(zip_path: Path, env_ids: list[str], n_mc: int, seed: int) -> dict[str, Any]:
+    """E_max / E_bar of the shipped model: nominal flight and ``n_mc`` Monte-Carlo flights per env."""
+    from benchmarks.leaderboard.runner import fly_cases
+    from lucontrol_env.tasks.suites import Case, monte_carlo
+
+    out: dict[str, Any] = {"n_mc": n_mc, "mc_seed": seed}
+    for env_id in env_ids:
+        cases = [Case(env_id, "nominal")] + monte_carlo(n_mc, seed, env_id=env_id)
+        _, results = fly_cases(str(zip_path), env_id, cases)
+        nominal, mc = results[0].metrics, [r.metrics for r in results[1:]]
+        e_bar = np.array([m["E_bar_ft"] for m in mc]) if mc else np.zeros(0)
+        out[env_id] = {
+            "nominal": {
+                k: nominal[k] for k in ("E_max_ft", "E_bar_ft", "max_mach_error", "reason")
+            },
+            "monte_carlo": {
+                "E_bar_mean_ft": float(e_bar.mean()) if mc else None,
+                "E_bar_p95_ft": float(np.percentile(e_bar, 95)) if mc else None,
+                "failed": int(sum(m["crashed"] or m["departed"] for m in mc)),
+            },
+        }
+    return out
+
+
+def ship_run(
+    run_dir: str | Path,
+    name: str,
+    aliases: tuple[str, ...] = (),
+    group: str | None = None,
+    n_mc: int = 10,
+    seed: int = 123,
+    dest: Path = PRETRAINED_DIR,
+) -> Path:
+    """Copy ``run_dir``'s model into ``dest`` as ``name`` and write its metadata (see module)."""
+    run = Path(run_dir)
+    meta = json.loads((run / "model.json").read_text())
+    dest.mkdir(parents=True, exist_ok=True)
+    zip_path = dest / f"{name}.zip"
+    shutil.copyfile(run / "model.zip", zip_path)
+    stats = run / "model_vecnormalize.pkl"
+    if stats.is_file():
+        shutil.copyfile(stats, dest / f"{name}_vecnormalize.pkl")
+    meta.update(name=name, aliases=list(aliases), group=group, run_name=run.name)
+    meta.pop("config", None)
+    meta["sb3_env"] = sb3_env(meta)
+    meta_path = dest / f"{name}.json"
+    atomic_write_text(meta_path, json.dumps(to_jsonable(meta), indent=2))
+    meta["eval"] = evaluate_shipped(zip_path, meta.get("env_ids") or [meta["env_id"]], n_mc, seed)
+    atomic_write_text(meta_path, json.dumps(to_jsonable(meta), indent=2))
+    return zip_path
+
+
+def main() -> None:
+    """Command line of :func:`ship_run`."""
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("run_dir")
+    p.add_argument("name")
+    p.add_argument("--alias", action="append", default=[])
+    p.add_argument("--group", default=None)
+    p.add_argument("--n-mc", type=int, default=10)
+    args = p.parse_args()
+    path = ship_run(args.run_dir, args.name, tuple(args.alias), args.group, args.n_mc)
+    print(json.dumps(json.loads(path.with_suffix(".json").read_text())["eval"], indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,1 +1,0 @@
-"""Subcommands of ``lucontrol`` that need only the environment package."""

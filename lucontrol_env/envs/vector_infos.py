@@ -1,0 +1,213 @@
+"""Bookkeeping of :class:`~lucontrol_env.envs.vector_env.LuVectorEnv`: per-environment random generators,
+the table of wind profiles the compiled step reads, and Gymnasium-style vector infos.
+
+Vector infos follow Gymnasium's convention: a key holds an array over the N environments and
+``_key`` the bool mask of the environments it is set for; nested dicts nest the same way.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium.utils import seeding
+
+from lucontrol_env.model.wind import WIND_NONE, WIND_PAPER, WIND_TABLE, WindProfile, make_wind
+from lucontrol_env.tasks.scenarios import Perturbation
+
+_MASK64 = (1 << 64) - 1
+WIND_NAMES = {WIND_NONE: "none", WIND_PAPER: "paper", WIND_TABLE: "profile"}
+REWARD_TERM_NAMES = (
+    "reward_altitude", "reward_pitch", "reward_velocity", "reward_smoothness", "reward_terminal",
+)  # fmt: skip
+
+
+class GeneratorStates:
+    """N PCG64 generators kept as 45 bytes of state each, used one at a time.
+
+    Environment i's generator is the one ``gym.Env.reset(seed=...)`` would make (Gymnasium's
+    ``seeding.np_random``), so draws match a single env seeded the same way; an environment
+    never seeded gets a random seed at its first use, as a single env does.
+    """
+
+    def __init__(self, n: int) -> None:
+        self.words = np.zeros((n, 4), dtype=np.uint64)  # state (hi, lo), increment (hi, lo)
+        self.spare = np.zeros(n, dtype=np.uint32)
+        self.flags = np.zeros(n, dtype=np.uint8)  # bit 0: seeded, bit 1: has a spare uint32
+        self._generator = np.random.Generator(np.random.PCG64(0))
+
+    @property
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """The per-environment arrays (for memory accounting)."""
+        return self.words, self.spare, self.flags
+
+    def load(self, i: int, seed: int | None) -> np.random.Generator:
+        """Environment i's generator (reseeded if ``seed`` is given); :meth:`store` it after use."""
+        bg = self._generator.bit_generator
+        if seed is not None or not self.flags[i] & 1:
+            rng, _ = seeding.np_random(None if seed is None else int(seed))
+            bg.state = rng.bit_generator.state
+            return self._generator
+        w = [int(v) for v in self.words[i]]
+        bg.state = {
+            "bit_generator": "PCG64",
+            "state": {"state": (w[0] << 64) | w[1], "inc": (w[2] << 64) | w[3]},
+            "has_uint32": int(self.flags[i] >> 1),
+            "uinteger": int(self.spare[i]),
+        }
+        return self._generator
+
+    def store(self, i: int) -> None:
+        """Keep the state of the generator last loaded as environment i's."""
+        st = self._generator.bit_generator.state
+        s, inc = st["state"]["state"], st["state"]["inc"]
+        self.words[i] = (s >> 64, s & _MASK64, inc >> 64, inc & _MASK64)
+        self.spare[i] = st["uinteger"]
+        self.flags[i] = 1 | (int(st["has_uint32"]) << 1)
+
+
+class WindTable:
+    """The wind profiles in use, as padded rows (kind, altitudes, winds, length) for the kernel.
+
+    Row 0 is no wind, row 1 the paper's wind (Eq. 32); user profiles are added as they appear.
+    """
+
+    def __init__(self) -> None:
+        self.profiles: list[WindProfile] = [make_wind(None), make_wind("paper")]
+        self._build()
+
+    def index(self, wind: WindProfile) -> int:
+        """The row of ``wind`` (added if new)."""
+        if wind.kind in (WIND_NONE, WIND_PAPER):
+            return int(wind.kind)
+        for k, known in enumerate(self.profiles):
+            if known is wind or (
+                known.kind == WIND_TABLE
+                and np.array_equal(known.altitude_ft, wind.altitude_ft)
+                and np.array_equal(known.wind_fps, wind.wind_fps)
+            ):
+                return k
+        self.profiles.append(wind)
+        self._build()
+        return len(self.profiles) - 1
+
+    def name(self, k: int) -> str:
+        """``"none"``, ``"paper"`` or ``"profile"`` (as the single env's reset info says)."""
+        return WIND_NAMES[self.profiles[k].kind]
+
+    def _build(self) -> None:
+        width = max(w.altitude_ft.size for w in self.profiles)
+        count = len(self.profiles)
+        self.kind = np.array([w.kind for w in self.profiles], dtype=np.int64)
+        self.length = np.array([w.altitude_ft.size for w in self.profiles], dtype=np.int64)
+        self.altitude_ft = np.zeros((count, width))
+        self.wind_fps = np.zeros((count, width))
+        for k, w in enumerate(self.profiles):
+            self.altitude_ft[k, : w.altitude_ft.size] = w.altitude_ft
+            self.wind_fps[k, : w.wind_fps.size] = w.wind_fps
+
+
+def _mask(n: int, index: np.ndarray) -> np.ndarray:
+    mask = np.zeros(n, dtype=bool)
+    mask[index] = True
+    return mask
+
+
+def _filled(n: int, like: Any) -> np.ndarray:
+    """An array of n entries for info values of the type of ``like`` (Gymnasium's defaults)."""
+    if isinstance(like, bool):
+        return np.zeros(n, dtype=bool)
+    if isinstance(like, int):
+        return np.zeros(n, dtype=np.int64)
+    if isinstance(like, float):
+        return np.zeros(n)
+    return np.full(n, None, dtype=object)
+
+
+def episode_infos(n: int, ended: np.ndarray, summaries: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """``episode_metrics`` and ``termination_reason`` of the environments ``ended``.
+
+    Args:
+        n: Number of environments.
+        ended: Indices of the environments that ended.
+        summaries: Their single-env ``episode_metrics`` dicts, in the order of ``ended``.
+    """
+    mask = _mask(n, ended)
+    metrics: dict[str, Any] = {}
+    for key, first in summaries[0].items():
+        values = _filled(n, first)
+        values[ended] = [s[key] for s in summaries]
+        metrics[key] = values
+        metrics[f"_{key}"] = mask
+    reason = np.full(n, None, dtype=object)
+    reason[ended] = [s["reason"] for s in summaries]
+    return {
+        "episode_metrics": metrics,
+        "_episode_metrics": mask,
+        "termination_reason": reason,
+        "_termination_reason": mask,
+    }
+
+
+def reset_infos(
+    n: int,
+    index: np.ndarray,
+    perturbations: Sequence[Perturbation] | Perturbation,
+    wind_names: Sequence[str],
+    scales: np.ndarray,
+) -> dict[str, Any]:
+    """``perturbation``, ``wind`` and ``aero_scale`` of the environments ``index`` just reset.
+
+    Args:
+        n: Number of environments.
+        index: The environments reset.
+        perturbations: One perturbation each, or one for all.
+        wind_names: Their wind names.
+        scales: Their aero scales (len(index), 3).
+    """
+    mask = _mask(n, index)
+    pert: dict[str, Any] = {}
+    for key in Perturbation.__dataclass_fields__:
+        values = np.zeros(n)
+        if isinstance(perturbations, Perturbation):
+            values[index] = getattr(perturbations, key)
+        else:
+            values[index] = [getattr(p, key) for p in perturbations]
+        pert[key] = values
+        pert[f"_{key}"] = mask
+    wind = np.full(n, None, dtype=object)
+    wind[index] = list(wind_names)
+    scale = np.zeros((n, 3))
+    scale[index] = scales
+    return {
+        "perturbation": pert,
+        "_perturbation": mask,
+        "wind": wind,
+        "_wind": mask,
+        "aero_scale": scale,
+        "_aero_scale": mask,
+    }
+
+
+def step_infos(
+    terms: np.ndarray, stepped: np.ndarray, time_s: np.ndarray, clipped: np.ndarray
+) -> dict[str, Any]:
+    """Reward terms, time and clipped-action counts of the environments ``stepped``.
+
+    Args:
+        terms: Reward terms (N, 6): reward, then the ``REWARD_TERM_NAMES`` terms.
+        stepped: Bool mask of the environments stepped (not reset) this call.
+        time_s: Episode time of each environment (N,).
+        clipped: Clipped-action counts (N,).
+    """
+    values = {
+        name: np.where(stepped, terms[:, c + 1], 0.0) for c, name in enumerate(REWARD_TERM_NAMES)
+    }
+    values["time_s"] = time_s
+    values["clipped_actions"] = clipped.astype(np.int64)
+    infos: dict[str, Any] = {}
+    for key, v in values.items():
+        infos[key] = v
+        infos[f"_{key}"] = stepped
+    return infos

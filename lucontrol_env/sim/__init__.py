@@ -1,0 +1,1 @@
+"""lucontrol_env.sim."""
