@@ -52,9 +52,9 @@ def batched_monte_carlo(
     if policy not in POLICIES:
         raise ValueError(f"policy must be one of {', '.join(POLICIES)}; got {policy!r}")
     venv = make_vector_env(int(n), env_id=env_id, randomisation="paper")
-    controller = make_controller(policy, env_id, venv.template)
+    controller = make_controller(policy, env_id, venv)
     obs, _ = venv.reset(seed=seed)
-    n_steps = int(venv.template.max_episode_steps)
+    n_steps = int(venv.max_episode_steps)
     e_bar = np.full(n, np.nan)
     e_max = np.full(n, np.nan)
     failed = np.zeros(n, dtype=bool)
@@ -86,7 +86,7 @@ def batched_monte_carlo(
     out: dict[str, Any] = {
         "policy": policy,
         "env_id": env_id,
-        "control_dt_s": float(venv.template.control_dt_s),
+        "control_dt_s": float(venv.control_dt_s),
         "n_flights": int(n),
         "seed": int(seed),
         "steps": steps,

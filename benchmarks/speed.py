@@ -173,7 +173,7 @@ def batched_benchmark(
             "threads": venv.n_threads,
             "parallel_fraction": venv.parallel_fraction,
         }
-        template = venv.template
+        template = venv.config
         del venv
         sync, sync_mem = _measured_build(partial(_sync_vector_env, template, n))
         sync_sps, _ = vector_steps_per_second(sync, min(seconds, SYNC_MAX_SECONDS))

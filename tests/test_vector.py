@@ -8,8 +8,10 @@ import pytest
 from gymnasium.vector import AutoresetMode
 
 import lucontrol_env
-from lucontrol_env.envs.vector_env import VECTOR_ENTRY_POINTS, LuVectorEnv, make_vector_env
+from lucontrol_env.envs.registration import VECTOR_ENTRY_POINTS
+from lucontrol_env.envs.vector_env import LuVectorEnv, make_vector_env
 from lucontrol_env.model.airframe import TableFileError
+from lucontrol_env.sim.layout import FLIGHT
 from lucontrol_env.sim.observation import OBS_DIM
 
 #: Short episodes (truncation every 20 steps) and violent random actions (crashes, departures,
@@ -147,7 +149,9 @@ def _ending_env(mode):
 
 
 def _hold(venv):
-    return venv._rows[:, 8:10].astype(np.float32)  # the previous (trim) actions
+    return venv.core.flights[:, FLIGHT.previous_action].astype(
+        np.float32
+    )  # the previous (trim) actions
 
 
 def test_next_step_autoreset():

@@ -53,6 +53,7 @@ from scipy.interpolate import PchipInterpolator
 
 from lucontrol_env.data.airframe_design import DESIGN, REFERENCES, SOURCES, Design
 from lucontrol_env.data.thrust_model import thrust_table
+from lucontrol_env.io import atomic_write_files
 
 DATA_DIR = Path(__file__).resolve().parent
 TABLES_NAME = "airframe_tables.npz"
@@ -428,8 +429,6 @@ def build(out_dir: Path = DATA_DIR, d: Design = DESIGN) -> tuple[Path, Path]:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     arrays = build_arrays(d)
-    from lucontrol_env.io import atomic_write_files
-
     npz_path, manifest_path = out_dir / TABLES_NAME, out_dir / MANIFEST_NAME
     data = _npz_bytes(arrays)
     manifest = build_manifest(arrays, hashlib.sha256(data).hexdigest(), d)

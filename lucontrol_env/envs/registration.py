@@ -13,13 +13,17 @@ import gymnasium as gym
 
 from lucontrol_env.tasks.catalog import ENV_IDS, TASKS, incremental_env_id
 
-__all__ = ["ENV_IDS", "incremental_env_id", "register_envs"]
+__all__ = ["ENV_IDS", "VECTOR_ENTRY_POINTS", "incremental_env_id", "register_envs"]
 
 #: Task kind -> its natively batched entry point in :mod:`lucontrol_env.envs.vector_env`.
 _VECTOR_ENTRY = {
     "climb": "make_climb_vector_env",
     "point_to_point": "make_point_to_point_vector_env",
     "challenge": "make_challenge_vector_env",
+}
+#: The vector entry point of every registered id (``gym.register(vector_entry_point=...)``).
+VECTOR_ENTRY_POINTS: dict[str, str] = {
+    t.env_id: f"lucontrol_env.envs.vector_env:{_VECTOR_ENTRY[t.kind]}" for t in TASKS
 }
 
 
@@ -31,7 +35,7 @@ def register_envs() -> None:
                 id=task.env_id,
                 entry_point=f"lucontrol_env.envs:{task.env_class}",
                 kwargs=dict(task.kwargs),
-                vector_entry_point=f"lucontrol_env.envs.vector_env:{_VECTOR_ENTRY[task.kind]}",
+                vector_entry_point=VECTOR_ENTRY_POINTS[task.env_id],
                 # Gymnasium's passive checker keeps no data of a first reset that raised and then
                 # fails every step with a TypeError; the envs pass gymnasium's check_env instead.
                 disable_env_checker=True,

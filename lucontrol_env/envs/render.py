@@ -9,6 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from lucontrol_env.model.state import IALPHA, IH, ITHETA
+from lucontrol_env.sim.core import FlightCore
+from lucontrol_env.sim.layout import FLIGHT
+
 WIDTH, HEIGHT = 480, 320
 _BG = np.array([18, 22, 30], dtype=np.uint8)
 _GRID = np.array([55, 60, 70], dtype=np.uint8)
@@ -87,3 +91,12 @@ def draw_frame(
         img[top:bottom, xb : xb + 20] = _GRID
         img[int(bottom - frac * (bottom - top)) : bottom, xb : xb + 20] = _BAR
     return img
+
+
+def history_row(core: FlightCore, i: int, t_s: float) -> tuple[float, ...]:
+    """Aircraft ``i``'s row of a render history at time ``t_s``: ``(t, h, h_ref, theta, alpha,
+    stabilator, throttle)``."""
+    x = core.flights[i, FLIGHT.x]
+    u = core.flights[i, FLIGHT.actuator]
+    h_ref = core.reference.at(t_s)[0][IH]
+    return (t_s, x[IH], h_ref, x[ITHETA], x[IALPHA], u[0], u[1])

@@ -43,7 +43,7 @@ class LuSB3VecEnv(VecEnv):
         monitor: Add SB3's ``episode`` record (return, length, wall time) at every episode end.
 
     Attributes shared by all environments (``get_attr``, ``set_attr``, ``env_method``) are those
-    of the vector environment, or else of its template single environment.
+    of the vector environment, or else of its :class:`~lucontrol_env.envs.config.FlightConfig`.
 
     Raises:
         ValueError: If ``venv`` is not a ``LuVectorEnv`` in ``SAME_STEP`` mode.
@@ -144,7 +144,7 @@ class LuSB3VecEnv(VecEnv):
     def env_method(
         self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs
     ) -> list[Any]:
-        """Call a method of the vector environment (or its template) once per selected env."""
+        """Call a method of the vector environment (or its config) once per selected env."""
         method = getattr(self._owner(method_name), method_name)
         return [method(*method_args, **method_kwargs) for _ in self._get_indices(indices)]
 
@@ -158,9 +158,9 @@ class LuSB3VecEnv(VecEnv):
     def _owner(self, name: str) -> Any:
         if hasattr(self.venv, name):
             return self.venv
-        if hasattr(self.venv.template, name):
-            return self.venv.template
-        raise AttributeError(f"neither LuVectorEnv nor its template has an attribute {name!r}")
+        if hasattr(self.venv.config, name):
+            return self.venv.config
+        raise AttributeError(f"neither LuVectorEnv nor its config has an attribute {name!r}")
 
     def _require_all(self, indices: VecEnvIndices, what: str) -> None:
         chosen = list(self._get_indices(indices))

@@ -7,9 +7,13 @@ from typing import Any
 
 import numpy as np
 
+from lucontrol_env.envs.config import FlightConfig
 from lucontrol_env.envs.flight_env import LuFlightEnv
 from lucontrol_env.model.airframe import Airframe, load_airframe
 from lucontrol_env.model.atmosphere import speed_of_sound_fps
+from lucontrol_env.model.trim import solve_trim
+from lucontrol_env.tasks.catalog import CLIMB_ID, POINT_TO_POINT_ID, challenge_env_id
+from lucontrol_env.tasks.climb_data import load_climb_reference
 from lucontrol_env.tasks.references import Reference, point_to_point_reference
 
 _DEG = np.pi / 180.0
@@ -42,8 +46,8 @@ _LIMITS = {
 
 def _scenario_options() -> tuple[str, ...]:
     """Keyword arguments every task env passes on to :class:`LuFlightEnv` (all but the reference)."""
-    params = inspect.signature(LuFlightEnv.__init__).parameters
-    return tuple(name for name in params if name not in ("self", "reference"))
+    params = inspect.signature(FlightConfig.build).parameters
+    return tuple(name for name in params if name not in ("cls", "reference"))
 
 
 class UnknownArgumentError(TypeError, ValueError):
@@ -108,8 +112,6 @@ def _trim(airframe: Airframe, altitude_ft: float, mach: float) -> tuple[float, f
     Raises:
         ValueError: If the airframe has no level trim there.
     """
-    from lucontrol_env.model.trim import solve_trim
-
     key = (
         altitude_ft, mach, airframe.tables_sha256, airframe.weight_lbf, airframe.wing_area_ft2,
         airframe.stabilator_min_deg, airframe.stabilator_max_deg, airframe.throttle_min_deg,
@@ -186,7 +188,7 @@ class LuPointToPointEnv(LuFlightEnv):
         duration_s: float = 60.0,
         **kwargs: Any,
     ) -> None:
-        airframe = _check_options("LuPointToPoint-v0", kwargs, tuple(_LIMITS))
+        airframe = _check_options(POINT_TO_POINT_ID, kwargs, tuple(_LIMITS))
         reference = build_point_to_point(
             airframe, h0_ft=h0_ft, mach0=mach0, hf_ft=hf_ft, machf=machf, tau_h_s=tau_h_s,
             tau_v_s=tau_v_s, tau_theta_s=tau_theta_s, duration_s=duration_s,
@@ -210,7 +212,7 @@ class LuChallengeEnv(LuFlightEnv):
         ):
             raise ValueError(f"task must be one of {sorted(CHALLENGE_TASKS)}; got {task!r}")
         task = int(task)
-        airframe = _check_options(f"LuChallenge{task}-v0", kwargs, ("task",))
+        airframe = _check_options(challenge_env_id(task), kwargs, ("task",))
         reference = build_point_to_point(
             airframe, name=f"challenge-{task}", **CHALLENGE_TASKS[task]
         )
@@ -223,7 +225,5 @@ class LuClimbEnv(LuFlightEnv):
     """Track the minimum time-to-climb from Eq. 21's state (sea level, 400 ft/s) to 50,000 ft."""
 
     def __init__(self, **kwargs: Any) -> None:
-        from lucontrol_env.tasks.climb_data import load_climb_reference
-
-        _check_options("LuClimb-v0", kwargs)
+        _check_options(CLIMB_ID, kwargs)
         super().__init__(load_climb_reference(), **kwargs)

@@ -1,9 +1,9 @@
 """The natively batched vector environment: N aircraft held as arrays, stepped in one compiled call.
 
-:class:`LuVectorEnv` is a :class:`gymnasium.vector.VectorEnv` over N copies of one
-:class:`~lucontrol_env.envs.LuFlightEnv` configuration (its *template*). Each step is one call of
-:func:`batch_step_parallel`, which runs :func:`lucontrol_env.sim.kernel.env_step` for every aircraft on
-all threads; that is the single environment's step, so with the same seeds and actions the N
+:class:`LuVectorEnv` is a :class:`gymnasium.vector.VectorEnv` over N aircraft flying one
+:class:`~lucontrol_env.envs.config.FlightConfig`. Each step is one compiled call of the flight core,
+which runs :func:`lucontrol_env.sim.kernel.env_step` for every aircraft (on several threads when
+that is faster); that is the single environment's step, so with the same seeds and actions the N
 trajectories are bit for bit those of N single environments. Tables and reference are shared; each
 environment owns a few hundred bytes (:meth:`LuVectorEnv.memory_per_env_bytes`).
 
@@ -28,82 +28,74 @@ after N steps, with the metrics of the flight so far in ``info["episode_metrics"
 environment 0 as the single env draws itself.
 
 Create one with ``gym.make_vec(ENV_ID, num_envs=N, vectorization_mode="vector_entry_point")`` or
-directly, ``LuVectorEnv(LuFlightEnv(reference, ...), num_envs=N)``.
+directly, ``LuVectorEnv(FlightConfig.build(reference, ...), num_envs=N)``. The aircraft fly in a
+:class:`~lucontrol_env.sim.core.FlightCore` of N (``venv.core``), the single env's core with N lanes.
 """
 
 from __future__ import annotations
 
-import time
 from typing import Any
 
+import gymnasium as gym
 import numba
 import numpy as np
+from gymnasium.envs.registration import load_env_creator
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from lucontrol_env.envs.flight_env import LuFlightEnv, episode_summary, ground_param
+from lucontrol_env.envs.config import (
+    EPISODE_OPTION_KEYS,
+    FlightConfig,
+    check_options,
+    single_spaces,
+)
+from lucontrol_env.envs.flight_env import LuFlightEnv
+from lucontrol_env.envs.render import draw_frame, history_row
 from lucontrol_env.envs.vector_infos import (
     GeneratorStates,
-    WindTable,
     episode_infos,
     reset_infos,
     step_infos,
 )
-from lucontrol_env.envs.wrappers import TIME_LIMIT_REASON
-from lucontrol_env.model.state import IH, IV
-from lucontrol_env.model.wind import make_wind
-from lucontrol_env.sim.batch_kernel import batch_reset, batch_step, batch_step_parallel
-from lucontrol_env.sim.kernel import (
+from lucontrol_env.model.state import IV
+from lucontrol_env.sim.core import MAX_THREADS, FlightCore
+from lucontrol_env.sim.kernel import STATUS_BAD_ACTION, STATUS_OK, STATUS_REASONS
+from lucontrol_env.sim.layout import (
+    FLIGHT,
+    FLIGHT_ENDED,
+    FLIGHT_METRICS,
+    FLIGHT_REWARD,
+    FLIGHT_STATUS,
+    FLIGHT_STEPS,
+    FLIGHT_TERMINATED,
+    FLIGHT_TRUNCATED,
     METRIC_CLIPPED,
-    METRIC_EINT,
-    METRIC_EMAX,
-    METRIC_TIME,
-    PARAM_DT,
-    PARAM_DURATION,
-    PARAM_GROUND,
-    PARAM_LAG,
-    PARAM_LEN,
-    PARAM_MAX_STEPS,
-    PARAM_RATE,
-    PARAM_REF_DT,
-    PARAM_SUBSTEPS,
-    ROW_ACTUATOR,
-    ROW_LEN,
-    ROW_METRICS,
-    ROW_TERMS,
-    ROW_X,
-    STATUS_BAD_ACTION,
-    STATUS_CRASH,
-    STATUS_OK,
-    STATUS_REASONS,
-    shared_table,
 )
-from lucontrol_env.sim.observation import OBS_DIM
-from lucontrol_env.tasks.scenarios import Perturbation, parse_aero_scale, parse_perturbation
+from lucontrol_env.sim.metrics import TIME_LIMIT_REASON, episode_summary, running_metrics_batch
+from lucontrol_env.tasks.catalog import (
+    CLIMB_ID,
+    ENV_IDS,
+    POINT_TO_POINT_ID,
+    challenge_env_id,
+)
+from lucontrol_env.tasks.scenarios import Perturbation
 
-#: Below this many environments a step runs on one thread (thread start-up costs more than it saves).
-PARALLEL_MIN_ENVS = 128
-#: Chunks per thread of a parallel step (load balance: ended environments cost nothing).
-CHUNKS_PER_THREAD = 4
-#: Every this many steps the slower of serial and parallel stepping is timed again.
-PROBE_EVERY = 100
-_OPTION_KEYS = ("perturbation", "wind", "aero_scale", "reset_mask")
-_MAX_THREADS: int = getattr(numba.config, "NUMBA_NUM_THREADS", 1)
+_OPTION_KEYS = (*EPISODE_OPTION_KEYS, "reset_mask")
 
 
 class LuVectorEnv(VectorEnv):
-    """N aircraft flying one :class:`LuFlightEnv` configuration, stepped in one compiled call.
+    """N aircraft flying one :class:`~lucontrol_env.envs.config.FlightConfig`, stepped in one
+    compiled call.
 
     Args:
-        template: The single environment whose configuration every copy flies (reference,
-            perturbation, wind, aero scale, control interval, randomisation, actuator options). It
-            is never stepped.
+        config: The configuration every aircraft flies (reference, perturbation, wind, aero
+            scale, control interval, randomisation, actuator options); a single env's ``config``.
         num_envs: Number of environments N.
         autoreset_mode: Gymnasium's ``AutoresetMode`` (or its value string); default ``NEXT_STEP``.
         step_info: Also put every step's reward terms, time and clipped-action count in ``info``.
         n_threads: Threads of a parallel step (default Numba's current number of threads).
         max_episode_steps: Truncate every episode after this many steps (default: at the end of
-            the reference, ``template.max_episode_steps``).
+            the reference, ``config.max_episode_steps``).
 
     Raises:
         ValueError: On a bad argument (the message says what is allowed).
@@ -113,7 +105,7 @@ class LuVectorEnv(VectorEnv):
 
     def __init__(
         self,
-        template: LuFlightEnv,
+        config: FlightConfig,
         num_envs: int,
         *,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
@@ -121,66 +113,46 @@ class LuVectorEnv(VectorEnv):
         n_threads: int | None = None,
         max_episode_steps: int | None = None,
     ) -> None:
-        if not isinstance(template, LuFlightEnv):
-            raise ValueError(f"template must be a LuFlightEnv; got {type(template).__name__}")
+        if not isinstance(config, FlightConfig):
+            raise ValueError(
+                f"config must be a FlightConfig (a single env's .config); got {type(config).__name__}"
+            )
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
             raise ValueError(f"num_envs must be a positive integer; got {num_envs!r}")
         if num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer; got {num_envs!r}")
         mode = _autoreset_mode(autoreset_mode)
         threads = numba.get_num_threads() if n_threads is None else int(n_threads)
-        if not 1 <= threads <= _MAX_THREADS:
-            raise ValueError(f"n_threads must be within [1, {_MAX_THREADS}]; got {n_threads!r}")
+        if not 1 <= threads <= MAX_THREADS:
+            raise ValueError(f"n_threads must be within [1, {MAX_THREADS}]; got {n_threads!r}")
         n = int(num_envs)
-        self.template = template
+        self.config = config
         self.num_envs = n
         self.autoreset_mode = mode
         self.metadata = {**type(self).metadata, "autoreset_mode": mode}
-        self.render_mode = template.render_mode
+        self.render_mode = config.render_mode
         self.step_info = bool(step_info)
         self.n_threads = threads
-        self.single_observation_space = template.observation_space
-        self.single_action_space = template.action_space
-        self.observation_space = batch_space(template.observation_space, n)
-        self.action_space = batch_space(template.action_space, n)
-        self.reference = template.reference
-        self.reference_steps = template.max_episode_steps
-        self.max_episode_steps = _episode_steps(max_episode_steps, template.max_episode_steps)
-
-        t = template
-        self._table = shared_table(
-            t.airframe.arrays, t._ref_state, t._ref_dot, t._ref_ddot, t._mask, t._lower, t._upper
+        self.single_observation_space, self.single_action_space = single_spaces()
+        self.observation_space = batch_space(self.single_observation_space, n)
+        self.action_space = batch_space(self.single_action_space, n)
+        self.reference = config.reference
+        self.airframe = config.airframe
+        self.reference_steps = config.max_episode_steps
+        self.max_episode_steps = _episode_steps(max_episode_steps, config.max_episode_steps)
+        self.control_dt_s = config.control_dt_s
+        self.core = FlightCore(
+            config.airframe, config.reference, config.flight_setup(self.max_episode_steps), n
         )
-        self._params = np.zeros(PARAM_LEN)
-        p = self._params
-        p[PARAM_DT], p[PARAM_SUBSTEPS] = t.control_dt_s, t.n_substeps
-        p[PARAM_RATE], p[PARAM_LAG] = t.rate_limit_rad_s, t.engine_lag_s
-        p[PARAM_REF_DT], p[PARAM_DURATION] = t.reference.dt_s, t.reference.duration_s
-        p[PARAM_MAX_STEPS] = self.max_episode_steps
-        p[PARAM_GROUND] = ground_param(t.ground_altitude_ft)
-        u0 = np.clip(t.reference.initial_control, t._lower, t._upper)
-        self._initial_actuator = np.ascontiguousarray(u0, dtype=np.float64)
-        self._initial_previous = 2.0 * (u0 - t._lower) / (t._upper - t._lower) - 1.0
-        self._initial_state = np.ascontiguousarray(t.reference.initial_state, dtype=np.float64)
-        self._winds = WindTable()
-        self._default_wind = self._winds.index(t.wind)
-
-        # Per-environment state (memory_per_env_bytes counts these arrays).
-        self._rows = np.zeros((n, ROW_LEN))
-        self._obs = np.zeros((n, OBS_DIM), dtype=np.float32)
-        self._steps = np.zeros(n, dtype=np.int64)
-        self._wind = np.zeros(n, dtype=np.int32)
-        self._rewards = np.zeros(n)
-        self._terminated = np.zeros(n, dtype=bool)
-        self._truncated = np.zeros(n, dtype=bool)
-        self._autoreset = np.zeros(n, dtype=bool)
-        self._status = np.zeros(n, dtype=np.int8)
+        self._default_wind = self.core.wind_row(config.wind)
+        # Per-environment state (memory_per_env_bytes counts these arrays): the core's.
+        self._table = self.core.table
+        self._flights = self.core.flights
+        self._obs = self.core.obs
         self._generators = GeneratorStates(n)
         self._pending = 0
         self._started = False
         self._history: list[tuple[float, ...]] = []  # environment 0's, with render_mode
-        self._cost = np.zeros(2)  # moving average of a step's wall time: serial, parallel
-        self._samples = np.zeros(2, dtype=np.int64)
         #: Metrics of the environments that ended at the last step (env index -> the single env's
         #: ``info["episode_metrics"]`` dict).
         self.episode_summaries: dict[int, dict[str, Any]] = {}
@@ -200,10 +172,7 @@ class LuVectorEnv(VectorEnv):
         Returns:
             The batched observations (a copy) and the reset infos.
         """
-        options = dict(options or {})
-        unknown = sorted(set(options) - set(_OPTION_KEYS))
-        if unknown:
-            raise ValueError(f"unknown reset options {unknown}; allowed: {list(_OPTION_KEYS)}")
+        options = check_options(options, _OPTION_KEYS)
         n = self.num_envs
         if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
             super().reset(seed=int(seed))
@@ -225,10 +194,10 @@ class LuVectorEnv(VectorEnv):
                 )
             index = np.flatnonzero(mask)
         infos = self._reset_envs(index, [seeds[i] for i in index], options)
-        self._terminated[index] = False
-        self._truncated[index] = False
-        self._autoreset[index] = False
-        self._pending = int(self._autoreset.sum())
+        self._flights[index, FLIGHT_TERMINATED] = 0.0
+        self._flights[index, FLIGHT_TRUNCATED] = 0.0
+        self._flights[index, FLIGHT_ENDED] = 0.0
+        self._pending = int(np.count_nonzero(self._flights[:, FLIGHT_ENDED]))
         self._started = True
         self.episode_summaries = {}
         return self._obs.copy(), infos
@@ -254,28 +223,33 @@ class LuVectorEnv(VectorEnv):
         # float64 only (one compiled specialisation; float32 converts exactly), native byte order
         if a.dtype.char != "d" or not a.dtype.isnative:
             a = a.astype(np.float64)
+        if not a.flags.c_contiguous:
+            a = np.ascontiguousarray(a)
         if self._pending and not np.isfinite(a).all():  # before the autoresets change anything
             _raise_bad_actions(a)
         infos: dict[str, Any] = {}
         mode = self.autoreset_mode
+        flights = self._flights
         if self._pending:
             if mode is AutoresetMode.DISABLED:
-                ended = np.flatnonzero(self._autoreset)[:10].tolist()
+                ended = np.flatnonzero(flights[:, FLIGHT_ENDED])[:10].tolist()
                 raise RuntimeError(
                     f"environments {ended} ended; with autoreset_mode DISABLED reset them with "
                     "reset(options={'reset_mask': mask}) before stepping"
                 )
             # NEXT_STEP: reset the environments that ended at the last step.
-            index = np.flatnonzero(self._autoreset)
+            index = np.flatnonzero(flights[:, FLIGHT_ENDED])
             infos = self._reset_envs(index, [None] * index.size, {})
-        stepped = ~self._autoreset if self.step_info else None
-        stepped0 = not self._autoreset[0]
-        n_done = self._run_step(a)
+            flights[index, FLIGHT_ENDED] = 1.0  # not stepped this call: reward 0, flags cleared
+        stepped = flights[:, FLIGHT_ENDED] == 0.0
+        stepped0 = bool(stepped[0])
+        n_done = self.core.step(a, self.n_threads)
         if n_done == STATUS_BAD_ACTION:  # the kernel checked before changing anything
             _raise_bad_actions(a)
         self.episode_summaries = {}
+        ended_now = flights[:, FLIGHT_ENDED] != 0.0
         if n_done:
-            ended = np.flatnonzero(self._autoreset)
+            ended = np.flatnonzero(ended_now)
             self.episode_summaries = {int(i): self._summary(int(i)) for i in ended}
             end_info = episode_infos(
                 self.num_envs, ended, [self.episode_summaries[int(i)] for i in ended]
@@ -283,29 +257,33 @@ class LuVectorEnv(VectorEnv):
             if mode is AutoresetMode.SAME_STEP:
                 infos["final_obs"] = np.zeros_like(self._obs)
                 infos["final_obs"][ended] = self._obs[ended]
-                infos["_final_obs"] = self._autoreset.copy()
+                infos["_final_obs"] = ended_now.copy()
                 infos["final_info"] = end_info
-                infos["_final_info"] = self._autoreset.copy()
+                infos["_final_info"] = ended_now.copy()
             else:
                 infos.update(end_info)
-        if stepped is not None:
+        if self.step_info:
             infos.update(
                 step_infos(
-                    self._rows[:, ROW_TERMS : ROW_TERMS + 6], stepped, self.time_s,
-                    self._rows[:, ROW_METRICS + METRIC_CLIPPED],
+                    flights[:, FLIGHT.terms], stepped, self.time_s,
+                    flights[:, FLIGHT_METRICS + METRIC_CLIPPED],
                 )
             )  # fmt: skip
-            infos.update(self._running_metrics(stepped))
+            for key, value in running_metrics_batch(
+                flights[:, FLIGHT.metrics], flights[:, FLIGHT_STATUS]
+            ).items():
+                infos[key] = value
+                infos[f"_{key}"] = stepped
         obs = self._obs.copy()
-        rewards = self._rewards.copy()
-        terminated = self._terminated.copy()
-        truncated = self._truncated.copy()
+        rewards = flights[:, FLIGHT_REWARD].copy()
+        terminated = flights[:, FLIGHT_TERMINATED] != 0.0
+        truncated = flights[:, FLIGHT_TRUNCATED] != 0.0
         if self.render_mode is not None and stepped0:
             self._history.append(self._history_row())
         if n_done and mode is AutoresetMode.SAME_STEP:
             infos.update(self._reset_envs(ended, [None] * ended.size, {}))
             obs[ended] = self._obs[ended]
-            self._autoreset[ended] = False
+            flights[ended, FLIGHT_ENDED] = 0.0
             n_done = 0
         self._pending = n_done
         return obs, rewards, terminated, truncated, infos
@@ -315,52 +293,26 @@ class LuVectorEnv(VectorEnv):
         :meth:`LuFlightEnv.render` draws it), an RGB array (320, 480, 3); else ``None``."""
         if self.render_mode != "rgb_array" or not self._started:
             return None
-        from lucontrol_env.envs.render import draw_frame
-
-        t = self.template
-        actuator = self._rows[0, ROW_ACTUATOR : ROW_ACTUATOR + 2]
+        m = self.core.action_map
         return draw_frame(
-            np.asarray(self._history), t.reference.duration_s, actuator, t._lower, t._upper
-        )
-
-    def _running_metrics(self, stepped: np.ndarray) -> dict[str, Any]:
-        """E_max, E_bar (ft) of every flight so far and its crash/departure flags (the single
-        env's :func:`~lucontrol_env.envs.flight_env.running_metrics`), vector convention."""
-        m = self._rows[:, ROW_METRICS : ROW_METRICS + 6]
-        flown = m[:, METRIC_TIME]
-        status = self._status
-        values = {
-            "E_max_ft": m[:, METRIC_EMAX].copy(),
-            "E_bar_ft": np.divide(
-                m[:, METRIC_EINT], flown, out=np.zeros(self.num_envs), where=flown > 0
-            ),
-            "crashed": status == STATUS_CRASH,
-            "departed": (status != STATUS_OK) & (status != STATUS_CRASH),
-        }
-        infos: dict[str, Any] = {}
-        for key, value in values.items():
-            infos[key] = value
-            infos[f"_{key}"] = stepped
-        return infos
+            np.asarray(self._history), self.reference.duration_s,
+            self._flights[0, FLIGHT.actuator], m.lower, m.upper,
+        )  # fmt: skip
 
     def _history_row(self) -> tuple[float, ...]:
         """Environment 0's row of the render history (the single env's layout)."""
-        x = self._rows[0, ROW_X : ROW_X + 6]
-        u = self._rows[0, ROW_ACTUATOR : ROW_ACTUATOR + 2]
-        t = float(self._steps[0]) * self.template.control_dt_s
-        h_ref = self.template.reference.at(t)[0][IH]
-        return (t, x[IH], h_ref, x[2], x[1], u[0], u[1])
+        return history_row(self.core, 0, float(self._flights[0, FLIGHT_STEPS]) * self.control_dt_s)
 
     # ------------------------------------------------------------------ inspection
     @property
     def state(self) -> np.ndarray:
         """A copy of the physical states, shape (N, 6), internal units."""
-        return self._rows[:, ROW_X : ROW_X + 6].copy()
+        return self._flights[:, FLIGHT.x].copy()
 
     @property
     def time_s(self) -> np.ndarray:
         """Time since the start of each environment's episode, shape (N,)."""
-        return self._steps * self.template.control_dt_s
+        return self._flights[:, FLIGHT_STEPS] * self.control_dt_s
 
     def episode_metrics(self, index: int) -> dict[str, Any]:
         """Metrics of environment ``index``'s flight so far (complete at episode end)."""
@@ -368,129 +320,55 @@ class LuVectorEnv(VectorEnv):
 
     def memory_per_env_bytes(self) -> float:
         """Bytes of per-environment arrays divided by N (shared tables and reference excluded)."""
-        arrays: tuple[np.ndarray, ...] = (
-            self._rows, self._obs, self._steps, self._wind, self._rewards, self._terminated,
-            self._truncated, self._autoreset, self._status, *self._generators.arrays,
-        )  # fmt: skip
+        arrays: tuple[np.ndarray, ...] = (self._flights, self._obs, *self._generators.arrays)
         return sum(a.nbytes for a in arrays) / self.num_envs
-
-    # ------------------------------------------------------------------ internals
-    def _run_step(self, actions: np.ndarray) -> int:
-        """One compiled step of every environment, on one thread or on ``n_threads``.
-
-        Both give the same numbers (each aircraft runs the same code); which is faster depends on
-        N and on how busy the machine is, so the cost of each is tracked (a moving average of the
-        call's wall time) and the cheaper one used, the other tried again every ``PROBE_EVERY``
-        calls.
-        """
-        w = self._winds
-        args: tuple[Any, ...] = (
-            self._table.table, self._params, w.kind, w.altitude_ft, w.wind_fps, w.length,
-            self._rows, self._obs, self._steps, self._wind, actions, self._rewards,
-            self._terminated, self._truncated, self._autoreset, self._status,
-        )  # fmt: skip
-        if self.num_envs < PARALLEL_MIN_ENVS or self.n_threads == 1:
-            return int(batch_step(*args))
-        cost, samples = self._cost, self._samples
-        if samples.min() < 2:  # the first two calls of each are warm-up and first estimate
-            parallel = bool(samples[1] <= samples[0])
-        else:
-            parallel = bool(cost[1] <= cost[0])
-            if samples.sum() % PROBE_EVERY == 0:
-                parallel = not parallel
-        start = time.perf_counter()
-        n_done = self._parallel_step(args) if parallel else int(batch_step(*args))
-        elapsed = time.perf_counter() - start
-        k = int(parallel)
-        cost[k] = elapsed if samples[k] < 2 else 0.8 * cost[k] + 0.2 * elapsed
-        samples[k] += 1
-        return n_done
-
-    def _parallel_step(self, args: tuple[Any, ...]) -> int:
-        previous = numba.get_num_threads()
-        if previous != self.n_threads:
-            numba.set_num_threads(self.n_threads)
-        try:
-            # chunks are handed out one at a time, so a thread slowed by other work takes fewer
-            with numba.parallel_chunksize(1):
-                kernel: Any = batch_step_parallel
-                return int(kernel(*args, self.n_threads * CHUNKS_PER_THREAD))
-        finally:
-            if previous != self.n_threads:
-                numba.set_num_threads(previous)
 
     @property
     def parallel_fraction(self) -> float:
         """Fraction of the steps so far that ran on several threads."""
-        total = self._samples.sum()
-        return float(self._samples[1] / total) if total else 0.0
+        return self.core.parallel_fraction
 
+    # ------------------------------------------------------------------ internals
     def _reset_envs(
         self, index: np.ndarray, seeds: list[int | None], options: dict[str, Any]
     ) -> dict[str, Any]:
         """Start new episodes for ``index``; returns their reset infos (vector convention)."""
-        t = self.template
+        cfg, core = self.config, self.core
         k = index.size
         offsets = np.empty((k, 6))
-        winds = np.empty(k, dtype=np.int32)
+        winds = np.empty(k, dtype=np.int64)
         scales = np.empty((k, 3))
-        perts: list[Perturbation] | None = None
-        spec = t.randomisation
-        if spec is not None:
-            perts = []
-            for j, i in enumerate(index):
+        perts: list[Perturbation] = []
+        for j, i in enumerate(index):
+            if cfg.randomisation is not None:
                 gen = self._generators.load(int(i), seeds[j])
-                pert, wind_on, scale = spec.sample(gen)
+                pert, wind, scale = cfg.draw_episode(gen, options)
                 self._generators.store(int(i))
-                perts.append(pert)
-                offsets[j] = pert.offset_vector()
-                winds[j] = 1 if wind_on else 0
-                scales[j] = scale
-        else:  # nothing random: the generators are never drawn from, so seeds change nothing
-            offsets[:] = t.perturbation.offset_vector()
-            winds[:] = self._default_wind
-            scales[:] = t.aero_scale
-        if "perturbation" in options:
-            pert = parse_perturbation(options["perturbation"])
-            perts = None
-            offsets[:] = pert.offset_vector()
-        else:
-            pert = t.perturbation
-        if "wind" in options:
-            winds[:] = self._winds.index(make_wind(options["wind"]))
-        if "aero_scale" in options:
-            scales[:] = parse_aero_scale(options["aero_scale"])
-        status = np.zeros(k, dtype=np.int8)
-        w = self._winds
-        bad = batch_reset(
-            self._table.table, self._params, w.kind, w.altitude_ft, w.wind_fps, w.length,
-            self._initial_state, self._initial_actuator, self._initial_previous,
-            index.astype(np.int64), offsets, winds, scales, self._rows, self._obs, self._steps,
-            self._wind, status,
-        )  # fmt: skip
-        if bad:
+            else:  # nothing random: the generators are never drawn from, so seeds change nothing
+                pert, wind, scale = cfg.draw_episode(None, options)
+            perts.append(pert)
+            offsets[j] = pert.offset_vector()
+            winds[j] = core.wind_row(wind)
+            scales[j] = scale
+        status = core.start(index, offsets, winds, scales)
+        if np.any(status != STATUS_OK):
             j = int(np.flatnonzero(status != STATUS_OK)[0])
-            shown = (perts[j] if perts is not None else pert).as_dict()
             raise ValueError(
                 f"the perturbed initial state of environment {int(index[j])} is not flyable "
-                f"({STATUS_REASONS[int(status[j])]}); perturbation {shown}"
+                f"({STATUS_REASONS[int(status[j])]}); perturbation {perts[j].as_dict()}"
             )
         if self.render_mode is not None and index[0] == 0:
             self._history = [self._history_row()]
-        names = [w.name(int(k)) for k in winds]
-        return reset_infos(
-            self.num_envs, index, perts if perts is not None else pert, names, scales
-        )
+        names = [core.winds.name(int(w)) for w in winds]
+        return reset_infos(self.num_envs, index, perts, names, scales)
 
     def _summary(self, i: int) -> dict[str, Any]:
-        metrics = self._rows[i, ROW_METRICS : ROW_METRICS + 6]
+        row = self._flights[i]
+        status = int(row[FLIGHT_STATUS])
         summary = episode_summary(
-            metrics,
-            int(self._status[i]),
-            self.template.reference.duration_s,
-            bool(self.template._mask[IV]),
+            row[FLIGHT.metrics], status, self.reference.duration_s, bool(self.reference.mask[IV])
         )
-        if self._status[i] == STATUS_OK and self._steps[i] < self.reference_steps:
+        if status == STATUS_OK and row[FLIGHT_STEPS] < self.reference_steps:
             summary.update(reason=TIME_LIMIT_REASON, finished=False, within_challenge_limits=False)
         return summary
 
@@ -530,14 +408,6 @@ _VECTOR_KEYS = ("autoreset_mode", "step_info", "n_threads", "max_episode_steps")
 _POINT_TO_POINT_KEYS = (
     "h0_ft", "mach0", "hf_ft", "machf", "tau_h_s", "tau_v_s", "tau_theta_s", "duration_s",
 )  # fmt: skip
-#: The vector entry point of every registered id (``gym.register(vector_entry_point=...)``).
-VECTOR_ENTRY_POINTS: dict[str, str] = {
-    "LuClimb-v0": "lucontrol_env.envs.vector_env:make_climb_vector_env",
-    "LuPointToPoint-v0": "lucontrol_env.envs.vector_env:make_point_to_point_vector_env",
-    "LuChallenge1-v0": "lucontrol_env.envs.vector_env:make_challenge_vector_env",
-    "LuChallenge2-v0": "lucontrol_env.envs.vector_env:make_challenge_vector_env",
-    "LuChallenge3-v0": "lucontrol_env.envs.vector_env:make_challenge_vector_env",
-}
 
 
 def make_vector_env(num_envs: int = 1, *, env_id: str | None = None, **kwargs: Any) -> LuVectorEnv:
@@ -554,46 +424,38 @@ def make_vector_env(num_envs: int = 1, *, env_id: str | None = None, **kwargs: A
     Raises:
         ValueError: On an unknown id or argument, or when the id cannot be told from the arguments.
     """
-    import gymnasium as gym
-    from gymnasium.envs.registration import load_env_creator
-
-    from lucontrol_env.envs.registration import ENV_IDS
-
     vector_kwargs = {k: kwargs.pop(k) for k in _VECTOR_KEYS if k in kwargs}
     if env_id is None:
         if "task" in kwargs:
-            env_id = f"LuChallenge{kwargs['task']}-v0"
+            env_id = challenge_env_id(kwargs["task"])
         elif any(k in kwargs for k in _POINT_TO_POINT_KEYS):
-            env_id = "LuPointToPoint-v0"
+            env_id = POINT_TO_POINT_ID
         else:
             raise ValueError(
                 "make_vector_env needs env_id= (one of " + ", ".join(ENV_IDS) + "); "
-                "gym.make_vec finds it when the id is registered with its own entry point from "
-                "lucontrol_env.envs.vector_env.VECTOR_ENTRY_POINTS"
+                "gym.make_vec finds it through the id's registered vector entry point"
             )
     if env_id not in ENV_IDS:
         raise ValueError(f"unknown env id {env_id!r}; allowed: {', '.join(ENV_IDS)}")
     spec = gym.spec(env_id)
     entry = spec.entry_point
     creator: Any = load_env_creator(entry) if isinstance(entry, str) else entry
-    template = creator(**{**spec.kwargs, **kwargs})
-    if not isinstance(template, LuFlightEnv):
+    single = creator(**{**spec.kwargs, **kwargs})  # checks the arguments, builds the reference
+    if not isinstance(single, LuFlightEnv):
         raise ValueError(f"{env_id} is not registered with a LuFlightEnv entry point")
-    return LuVectorEnv(template, num_envs, **vector_kwargs)
+    return LuVectorEnv(single.config, num_envs, **vector_kwargs)
 
 
 def make_climb_vector_env(num_envs: int = 1, **kwargs: Any) -> LuVectorEnv:
     """Vector entry point of ``LuClimb-v0`` (see :func:`make_vector_env`)."""
-    return make_vector_env(num_envs, env_id="LuClimb-v0", **kwargs)
+    return make_vector_env(num_envs, env_id=CLIMB_ID, **kwargs)
 
 
 def make_point_to_point_vector_env(num_envs: int = 1, **kwargs: Any) -> LuVectorEnv:
     """Vector entry point of ``LuPointToPoint-v0`` (see :func:`make_vector_env`)."""
-    return make_vector_env(num_envs, env_id="LuPointToPoint-v0", **kwargs)
+    return make_vector_env(num_envs, env_id=POINT_TO_POINT_ID, **kwargs)
 
 
 def make_challenge_vector_env(num_envs: int = 1, task: int = 1, **kwargs: Any) -> LuVectorEnv:
     """Vector entry point of ``LuChallenge1-v0`` .. ``LuChallenge3-v0`` (see :func:`make_vector_env`)."""
-    if task not in (1, 2, 3):
-        raise ValueError(f"task must be one of [1, 2, 3]; got {task!r}")
-    return make_vector_env(num_envs, env_id=f"LuChallenge{task}-v0", task=task, **kwargs)
+    return make_vector_env(num_envs, env_id=challenge_env_id(task), task=task, **kwargs)

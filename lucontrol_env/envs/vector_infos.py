@@ -1,5 +1,5 @@
-"""Bookkeeping of :class:`~lucontrol_env.envs.vector_env.LuVectorEnv`: per-environment random generators,
-the table of wind profiles the compiled step reads, and Gymnasium-style vector infos.
+"""Bookkeeping of :class:`~lucontrol_env.envs.vector_env.LuVectorEnv`: per-environment random
+generators and Gymnasium-style vector infos.
 
 Vector infos follow Gymnasium's convention: a key holds an array over the N environments and
 ``_key`` the bool mask of the environments it is set for; nested dicts nest the same way.
@@ -13,11 +13,9 @@ from typing import Any
 import numpy as np
 from gymnasium.utils import seeding
 
-from lucontrol_env.model.wind import WIND_NONE, WIND_PAPER, WIND_TABLE, WindProfile, make_wind
 from lucontrol_env.tasks.scenarios import Perturbation
 
 _MASK64 = (1 << 64) - 1
-WIND_NAMES = {WIND_NONE: "none", WIND_PAPER: "paper", WIND_TABLE: "profile"}
 REWARD_TERM_NAMES = (
     "reward_altitude", "reward_pitch", "reward_velocity", "reward_smoothness", "reward_terminal",
 )  # fmt: skip
@@ -65,47 +63,6 @@ class GeneratorStates:
         self.words[i] = (s >> 64, s & _MASK64, inc >> 64, inc & _MASK64)
         self.spare[i] = st["uinteger"]
         self.flags[i] = 1 | (int(st["has_uint32"]) << 1)
-
-
-class WindTable:
-    """The wind profiles in use, as padded rows (kind, altitudes, winds, length) for the kernel.
-
-    Row 0 is no wind, row 1 the paper's wind (Eq. 32); user profiles are added as they appear.
-    """
-
-    def __init__(self) -> None:
-        self.profiles: list[WindProfile] = [make_wind(None), make_wind("paper")]
-        self._build()
-
-    def index(self, wind: WindProfile) -> int:
-        """The row of ``wind`` (added if new)."""
-        if wind.kind in (WIND_NONE, WIND_PAPER):
-            return int(wind.kind)
-        for k, known in enumerate(self.profiles):
-            if known is wind or (
-                known.kind == WIND_TABLE
-                and np.array_equal(known.altitude_ft, wind.altitude_ft)
-                and np.array_equal(known.wind_fps, wind.wind_fps)
-            ):
-                return k
-        self.profiles.append(wind)
-        self._build()
-        return len(self.profiles) - 1
-
-    def name(self, k: int) -> str:
-        """``"none"``, ``"paper"`` or ``"profile"`` (as the single env's reset info says)."""
-        return WIND_NAMES[self.profiles[k].kind]
-
-    def _build(self) -> None:
-        width = max(w.altitude_ft.size for w in self.profiles)
-        count = len(self.profiles)
-        self.kind = np.array([w.kind for w in self.profiles], dtype=np.int64)
-        self.length = np.array([w.altitude_ft.size for w in self.profiles], dtype=np.int64)
-        self.altitude_ft = np.zeros((count, width))
-        self.wind_fps = np.zeros((count, width))
-        for k, w in enumerate(self.profiles):
-            self.altitude_ft[k, : w.altitude_ft.size] = w.altitude_ft
-            self.wind_fps[k, : w.wind_fps.size] = w.wind_fps
 
 
 def _mask(n: int, index: np.ndarray) -> np.ndarray:

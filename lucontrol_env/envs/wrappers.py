@@ -12,12 +12,14 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from lucontrol_env.sim.metrics import TIME_LIMIT_REASON
+from lucontrol_env.sim.observation import OBS_SLICES
+
+__all__ = ["INCREMENT_GAIN", "TIME_LIMIT_REASON", "IncrementalAction", "incremental_to_env_action"]
+
 #: Largest change of the env action per step under :class:`IncrementalAction` (full-scale units).
 INCREMENT_GAIN = 0.2
-_PREV = slice(36, 38)
-
-#: ``reason`` in the episode metrics of an episode cut by ``max_episode_steps`` (vector env).
-TIME_LIMIT_REASON = "max_episode_steps reached"
+_PREV = OBS_SLICES["previous_action"]
 
 
 def incremental_to_env_action(

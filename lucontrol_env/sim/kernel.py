@@ -13,22 +13,22 @@ Reward per step (terms also returned separately):
 
 Every tracking term lies in (0, 1], so surviving always pays and crashing early never does.
 
-Metrics array layout (``METRIC_*``): E_max (ft), integral of |e_h| dt (ft s), the largest Mach error,
-time flown (s), previous |e_h| (for the trapezoid rule), clipped-action count.
+Metrics: :data:`lucontrol_env.sim.layout.METRICS` (E_max, the integral of |e_h| dt, the largest Mach
+error, time flown, the previous |e_h| for the trapezoid rule, the clipped-action count).
 
-:func:`env_step` is the one per-aircraft step. Its drivers (:func:`single_env_step` here for
-:class:`~lucontrol_env.envs.LuFlightEnv`, the batched ones in :mod:`lucontrol_env.envs.vector_env`) only
-decide which arrays it reads and writes, so every environment flies the same code and produces the
-same numbers. They read
-the shared arrays (tables, reference, limits) through an :class:`ArrayTable` and work on views
-without reference counts (:func:`borrow`), which keeps the Python call cheap and lets several
-threads share the tables without contending for their reference counts.
+:func:`env_step` is the one per-aircraft step, on a few records: the model's tables, the reference
+(:class:`ReferenceArrays`), the wind (:class:`WindArrays`), the shared parameters and the aircraft's
+flight record (named layouts in :mod:`lucontrol_env.sim.layout`). Its drivers in
+:mod:`lucontrol_env.sim.batch_kernel` step one aircraft or N; they read the shared arrays through
+an :class:`~lucontrol_env.model.array_table.ArrayTable` (named slots, :data:`SLOT_NAMES`) and work on
+views without reference counts, which keeps the Python call cheap and lets several threads share
+the tables without contending for their reference counts.
 """
 
 from __future__ import annotations
 
 import types as pytypes
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -40,11 +40,41 @@ from lucontrol_env.model import integrate as _integrate
 from lucontrol_env.model import interp as _interp
 from lucontrol_env.model import wind as _wind
 from lucontrol_env.model.airframe import ModelArrays
-from lucontrol_env.model.array_table import ArrayTable, borrow, view1, view2, view3
+from lucontrol_env.model.array_table import view1, view2, view3
 from lucontrol_env.model.state import IH, ITHETA, IV, STATE_LOWER, STATE_UPPER
 from lucontrol_env.sim import observation as _observation
+from lucontrol_env.sim import reference_lookup as _references
 from lucontrol_env.sim.action import clip_and_map
-from lucontrol_env.tasks import references as _references
+from lucontrol_env.sim.layout import (
+    FLIGHT_ACTUATOR,
+    FLIGHT_ENDED,
+    FLIGHT_METRICS,
+    FLIGHT_PREVIOUS,
+    FLIGHT_REWARD,
+    FLIGHT_SCALE,
+    FLIGHT_STATUS,
+    FLIGHT_STEPS,
+    FLIGHT_TERMINATED,
+    FLIGHT_TERMS,
+    FLIGHT_TRUNCATED,
+    FLIGHT_X,
+    METRIC_CLIPPED,
+    METRIC_EINT,
+    METRIC_EMAX,
+    METRIC_MACH,
+    METRIC_PREV,
+    METRIC_TIME,
+    N_METRICS,
+    N_TERMS,
+    PARAM_DT,
+    PARAM_DURATION,
+    PARAM_GROUND,
+    PARAM_LAG,
+    PARAM_MAX_STEPS,
+    PARAM_RATE,
+    PARAM_REF_DT,
+    PARAM_SUBSTEPS,
+)
 
 # ------------------------------------------------------------------------------------------------
 # The integrator compiled flat. Each physics function is its own compiled function, and a call
@@ -125,8 +155,6 @@ speed_of_sound_fps = _FLAT["speed_of_sound_fps"]
 reference_at = _FLAT["reference_at"]
 encode_into = _FLAT["encode_into"]
 
-METRIC_EMAX, METRIC_EINT, METRIC_MACH, METRIC_TIME, METRIC_PREV, METRIC_CLIPPED = range(6)
-N_METRICS = 6
 
 STATUS_OK, STATUS_CRASH, STATUS_DEPARTURE, STATUS_MACH, STATUS_NONFINITE = range(5)
 #: The default ground, in the altitude datum of the paper's Eq. 21: h = 0 is the 35 ft takeoff screen
@@ -152,6 +180,24 @@ _LOWER = np.ascontiguousarray(STATE_LOWER, dtype=np.float64)
 _UPPER = np.ascontiguousarray(STATE_UPPER, dtype=np.float64)
 
 
+class ReferenceArrays(NamedTuple):
+    """A sampled reference as the compiled step reads it: ``s``, ``s_dot``, ``s_ddot`` (K, 6)
+    every ``PARAM_REF_DT`` seconds, and the mask (6,) of the entries it defines."""
+
+    state: np.ndarray
+    dot: np.ndarray
+    ddot: np.ndarray
+    mask: np.ndarray
+
+
+class WindArrays(NamedTuple):
+    """One wind profile as the compiled step reads it (see :mod:`lucontrol_env.model.wind`)."""
+
+    kind: int
+    altitude_ft: np.ndarray
+    wind_fps: np.ndarray
+
+
 @njit(cache=True, inline="always")
 def flight_status(m: ModelArrays, x: np.ndarray, ground_ft: float) -> int:
     """Termination status of a state: crash (``h < ground_ft``), envelope departure, Mach beyond
@@ -173,7 +219,8 @@ def flight_status(m: ModelArrays, x: np.ndarray, ground_ft: float) -> int:
 def update_metrics(
     x: np.ndarray, s: np.ndarray, mask: np.ndarray, t_s: float, dt_s: float, metrics: np.ndarray
 ) -> tuple[float, float, float]:
-    """Update the episode metrics with the state at time ``t_s``; return ``(e_h, e_theta, e_V)``."""
+    """Update the episode metrics (layout :data:`~lucontrol_env.sim.layout.METRICS`) with the
+    state at time ``t_s``; return ``(e_h, e_theta, e_V)``."""
     e_h = (x[IH] - s[IH]) * mask[IH]
     e_th = (x[ITHETA] - s[ITHETA]) * mask[ITHETA]
     e_v = (x[IV] - s[IV]) * mask[IV]
@@ -193,55 +240,58 @@ def update_metrics(
 @njit(cache=True)
 def env_step(
     m: ModelArrays,
-    x: np.ndarray,
-    actuator: np.ndarray,
-    previous_action: np.ndarray,
-    action: np.ndarray,
-    t_s: float,
-    dt_s: float,
-    n_substeps: int,
+    ref: ReferenceArrays,
+    wind: WindArrays,
     lower: np.ndarray,
     upper: np.ndarray,
-    wind_kind: int,
-    wind_altitude_ft: np.ndarray,
-    wind_fps: np.ndarray,
-    aero_scale: np.ndarray,
-    rate_limit_rad_s: float,
-    engine_lag_s: float,
-    ref_dt_s: float,
-    ref_state: np.ndarray,
-    ref_dot: np.ndarray,
-    ref_ddot: np.ndarray,
-    mask: np.ndarray,
-    duration_s: float,
-    ground_ft: float,
-    metrics: np.ndarray,
-    terms: np.ndarray,
+    params: np.ndarray,
+    flight: np.ndarray,
+    action: np.ndarray,
     obs: np.ndarray,
     work: np.ndarray,
 ) -> int:
-    """One environment step, in place. Returns the termination status (``STATUS_*``).
+    """One environment step of one aircraft, in place. Returns the termination status (``STATUS_*``).
 
-    On return ``x``, ``actuator``, ``previous_action`` (the clipped action), ``metrics``, ``obs``
-    hold the new values and ``terms`` = ``(reward, r_h, r_theta, r_V, r_smooth, r_terminal)``.
-    Nothing is allocated: until the end ``terms`` holds the command (0:2) and the clipped action
-    (2:4), and ``work`` (shape (5, 6)) is the integrator's scratch.
+    Args:
+        m: The model's tables.
+        ref: The reference.
+        wind: The flight's wind profile.
+        lower, upper: Actuator limits (:mod:`lucontrol_env.sim.action`).
+        params: The shared parameters (layout :data:`~lucontrol_env.sim.layout.PARAMS`).
+        flight: The aircraft's record (layout :data:`~lucontrol_env.sim.layout.FLIGHT`).
+        action: The raw action (2,), float64.
+        obs: Observation output (float32, ``OBS_DIM``).
+        work: Scratch (5, 6).
+
+    On return the record holds the new state, actuator positions, previous (clipped) action,
+    metrics, reward terms ``(reward, r_h, r_theta, r_V, r_smooth, r_terminal)``, step count, status,
+    reward and the end flags (terminated; truncated at ``PARAM_MAX_STEPS``; ended = either), and
+    ``obs`` the new observation. Nothing is allocated: until the end the terms hold the command
+    (0:2) and the clipped action (2:4).
     """
+    x = flight[FLIGHT_X : FLIGHT_X + 6]
+    actuator = flight[FLIGHT_ACTUATOR : FLIGHT_ACTUATOR + 2]
+    previous_action = flight[FLIGHT_PREVIOUS : FLIGHT_PREVIOUS + 2]
+    metrics = flight[FLIGHT_METRICS : FLIGHT_METRICS + N_METRICS]
+    terms = flight[FLIGHT_TERMS : FLIGHT_TERMS + N_TERMS]
+    dt_s = params[PARAM_DT]
+    t_s = flight[FLIGHT_STEPS] * dt_s
     n_clip = clip_and_map(action, lower, upper, terms[0:2], terms[2:4])
     metrics[METRIC_CLIPPED] += n_clip
     advance(
-        m, x, actuator, terms[0:2], dt_s, n_substeps, wind_kind, wind_altitude_ft, wind_fps,
-        aero_scale, rate_limit_rad_s, engine_lag_s, work,
+        m, x, actuator, terms[0:2], dt_s, int(params[PARAM_SUBSTEPS]), wind.kind,
+        wind.altitude_ft, wind.wind_fps, flight[FLIGHT_SCALE : FLIGHT_SCALE + 3],
+        params[PARAM_RATE], params[PARAM_LAG], work,
     )  # fmt: skip
     t_new = t_s + dt_s
-    status = flight_status(m, x, ground_ft)
+    status = flight_status(m, x, params[PARAM_GROUND])
     if status == STATUS_NONFINITE:
         for i in range(6):
             if not np.isfinite(x[i]):
                 x[i] = 0.0
     s, sd, sdd = work[0], work[1], work[2]
-    reference_at(ref_dt_s, ref_state, ref_dot, ref_ddot, t_new, s, sd, sdd)
-    e_h, e_th, e_v = update_metrics(x, s, mask, t_new, dt_s, metrics)
+    reference_at(params[PARAM_REF_DT], ref.state, ref.dot, ref.ddot, t_new, s, sd, sdd)
+    e_h, e_th, e_v = update_metrics(x, s, ref.mask, t_new, dt_s, metrics)
     r_h = np.exp(-abs(e_h) / SCALE_H_FT)
     r_th = np.exp(-abs(e_th) / SCALE_THETA_RAD)
     r_v = np.exp(-abs(e_v) / SCALE_V_FPS)
@@ -252,74 +302,37 @@ def env_step(
     terms[1], terms[2], terms[3], terms[4], terms[5] = r_h, r_th, r_v, r_smooth, r_term
     terms[0] = W_H * r_h + W_THETA * r_th + W_V * r_v + r_smooth + r_term
     previous_action[0], previous_action[1] = c0, c1
-    encode_into(x, s, sd, sdd, mask, previous_action, t_new, duration_s, obs)
+    encode_into(x, s, sd, sdd, ref.mask, previous_action, t_new, params[PARAM_DURATION], obs)
+    flight[FLIGHT_STEPS] += 1.0
+    terminated = status != STATUS_OK
+    truncated = (not terminated) and flight[FLIGHT_STEPS] >= params[PARAM_MAX_STEPS]
+    flight[FLIGHT_STATUS] = status
+    flight[FLIGHT_REWARD] = terms[0]
+    flight[FLIGHT_TERMINATED] = 1.0 if terminated else 0.0
+    flight[FLIGHT_TRUNCATED] = 1.0 if truncated else 0.0
+    flight[FLIGHT_ENDED] = 1.0 if (terminated or truncated) else 0.0
     return status
 
 
 # ------------------------------------------------------------------------------------------------
-# Shared arrays, read through an ArrayTable (one per environment or vector environment).
-(
-    SLOT_ALPHA, SLOT_MACH, SLOT_STABILATOR, SLOT_CL, SLOT_CD, SLOT_CM, SLOT_CMQ_MACH, SLOT_CMQ,
-    SLOT_THROTTLE, SLOT_THRUST_ALTITUDE, SLOT_THRUST_MACH, SLOT_THRUST, SLOT_MODEL_SCALARS,
-    SLOT_REF_STATE, SLOT_REF_DOT, SLOT_REF_DDOT, SLOT_MASK, SLOT_LOWER, SLOT_UPPER,
-    SLOT_WIND_ALTITUDE, SLOT_WIND_FPS,
-) = range(21)  # fmt: skip
-N_SLOTS = 21
-
-# Per-environment row of float64 (the single env's buffer starts with the same row).
-ROW_X, ROW_ACTUATOR, ROW_PREVIOUS, ROW_METRICS, ROW_SCALE, ROW_TERMS = 0, 6, 8, 10, 16, 19
-ROW_LEN = 25
-
-# Parameters shared by every environment of a vector env (float64 array of PARAM_LEN).
-(
-    PARAM_DT, PARAM_SUBSTEPS, PARAM_RATE, PARAM_LAG, PARAM_REF_DT, PARAM_DURATION, PARAM_MAX_STEPS,
-    PARAM_GROUND,
-) = range(8)  # fmt: skip
-PARAM_LEN = 8
-
-# The single env's buffer: the row, its step count and wind kind, the action, the scratch, and the
-# parameters.
-SINGLE_STEPS, SINGLE_WIND_KIND, SINGLE_ACTION, SINGLE_WORK, SINGLE_PARAMS = 25, 26, 27, 29, 59
-SINGLE_LEN = SINGLE_PARAMS + PARAM_LEN
-
-
-def shared_table(
-    m: ModelArrays,
-    ref_state: np.ndarray,
-    ref_dot: np.ndarray,
-    ref_ddot: np.ndarray,
-    mask: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-) -> ArrayTable:
-    """The :class:`ArrayTable` of the tables, the reference and the control limits.
-
-    Args:
-        m: Model arrays.
-        ref_state, ref_dot, ref_ddot: The reference's s, s_dot, s_ddot samples (K, 6), read in place.
-        mask: The reference's mask (6,).
-        lower: Lower control limits ``(stabilator_rad, throttle_deg)``.
-        upper: Upper control limits.
-
-    The wind slots start as "no wind"; point them at the episode's profile before stepping.
-    """
-    table = ArrayTable(N_SLOTS)
-    for slot, arr in enumerate(m[:12]):
-        table.set(slot, arr)
-    scalars = np.array([m.mass_slug, m.wing_area_ft2, m.mac_ft, m.inertia_yy_slug_ft2])
-    table.set(SLOT_MODEL_SCALARS, scalars)
-    for slot, arr in (
-        (SLOT_REF_STATE, ref_state),
-        (SLOT_REF_DOT, ref_dot),
-        (SLOT_REF_DDOT, ref_ddot),
-        (SLOT_MASK, mask),
-        (SLOT_LOWER, lower),
-        (SLOT_UPPER, upper),
-    ):
-        table.set(slot, arr)
-    table.set(SLOT_WIND_ALTITUDE, np.array([0.0, 1.0]))
-    table.set(SLOT_WIND_FPS, np.zeros(2))
-    return table
+# Shared arrays of one flight core, read through an ArrayTable (named slots).
+SLOT_NAMES: tuple[str, ...] = (
+    "alpha", "mach", "stabilator", "cl", "cd", "cm", "cmq_mach", "cmq", "throttle",
+    "thrust_altitude", "thrust_mach", "thrust", "model_scalars", "ref_state", "ref_dot",
+    "ref_ddot", "mask", "lower", "upper", "params", "initial", "wind_kind", "wind_altitude",
+    "wind_fps", "wind_length",
+)  # fmt: skip
+SLOT = {name: k for k, name in enumerate(SLOT_NAMES)}
+N_MODEL_SLOTS = 12  # the ModelArrays' arrays, in their order
+SLOT_MODEL_SCALARS = SLOT["model_scalars"]
+SLOT_REF_STATE, SLOT_REF_DOT, SLOT_REF_DDOT = SLOT["ref_state"], SLOT["ref_dot"], SLOT["ref_ddot"]
+SLOT_MASK, SLOT_LOWER, SLOT_UPPER = SLOT["mask"], SLOT["lower"], SLOT["upper"]
+SLOT_PARAMS, SLOT_INITIAL = SLOT["params"], SLOT["initial"]
+SLOT_WIND_KIND, SLOT_WIND_ALTITUDE = SLOT["wind_kind"], SLOT["wind_altitude"]
+SLOT_WIND_FPS, SLOT_WIND_LENGTH = SLOT["wind_fps"], SLOT["wind_length"]
+N_SLOTS = len(SLOT_NAMES)
+#: The ``initial`` slot: the reference's initial state (6), actuator positions (2), action (2).
+INITIAL_X, INITIAL_ACTUATOR, INITIAL_PREVIOUS, INITIAL_LEN = 0, 6, 8, 10
 
 
 @njit(cache=True)
@@ -327,45 +340,26 @@ def model_from_table(t: np.ndarray) -> ModelArrays:
     """The :class:`ModelArrays` whose arrays are the table's (reference-count-free) views."""
     sc = view1(t, SLOT_MODEL_SCALARS)
     return ModelArrays(
-        view1(t, SLOT_ALPHA), view1(t, SLOT_MACH), view1(t, SLOT_STABILATOR),
-        view3(t, SLOT_CL), view3(t, SLOT_CD), view3(t, SLOT_CM),
-        view1(t, SLOT_CMQ_MACH), view1(t, SLOT_CMQ), view1(t, SLOT_THROTTLE),
-        view1(t, SLOT_THRUST_ALTITUDE), view1(t, SLOT_THRUST_MACH), view3(t, SLOT_THRUST),
+        view1(t, 0), view1(t, 1), view1(t, 2), view3(t, 3), view3(t, 4), view3(t, 5),
+        view1(t, 6), view1(t, 7), view1(t, 8), view1(t, 9), view1(t, 10), view3(t, 11),
         sc[0], sc[1], sc[2], sc[3],
     )  # fmt: skip
 
 
 @njit(cache=True)
-def single_env_step(t: np.ndarray, buf: np.ndarray, obs: np.ndarray, action: np.ndarray) -> int:
-    """Step a single environment whose state lives in ``buf`` (layout ``SINGLE_*``, ``ROW_*``).
-
-    Args:
-        t: The environment's :class:`ArrayTable` (``.table``), wind slots set for the episode.
-        buf: The environment's float64 buffer (state row, step count, wind kind, scratch, params).
-        obs: Observation output (float32, ``OBS_DIM``).
-        action: The raw action (2,), float32 or float64; copied to float64 before use.
-
-    Returns:
-        The status of :func:`env_step`, or ``STATUS_BAD_ACTION`` (nothing changed) if the action
-        is NaN or infinite.
-    """
-    if not (np.isfinite(action[0]) and np.isfinite(action[1])):
-        return STATUS_BAD_ACTION
-    b = borrow(buf)
-    a = b[SINGLE_ACTION : SINGLE_ACTION + 2]
-    a[0] = action[0]
-    a[1] = action[1]
-    p = b[SINGLE_PARAMS:]
-    dt = p[PARAM_DT]
-    status = env_step(
-        model_from_table(t), b[ROW_X:ROW_X + 6], b[ROW_ACTUATOR:ROW_ACTUATOR + 2],
-        b[ROW_PREVIOUS:ROW_PREVIOUS + 2], a, b[SINGLE_STEPS] * dt, dt, int(p[PARAM_SUBSTEPS]),
-        view1(t, SLOT_LOWER), view1(t, SLOT_UPPER), int(b[SINGLE_WIND_KIND]),
-        view1(t, SLOT_WIND_ALTITUDE), view1(t, SLOT_WIND_FPS), b[ROW_SCALE:ROW_SCALE + 3],
-        p[PARAM_RATE], p[PARAM_LAG], p[PARAM_REF_DT], view2(t, SLOT_REF_STATE),
-        view2(t, SLOT_REF_DOT), view2(t, SLOT_REF_DDOT), view1(t, SLOT_MASK), p[PARAM_DURATION],
-        p[PARAM_GROUND], b[ROW_METRICS:ROW_METRICS + 6], b[ROW_TERMS:ROW_TERMS + 6], borrow(obs),
-        b[SINGLE_WORK:SINGLE_WORK + 30].reshape((5, 6)),
+def reference_from_table(t: np.ndarray) -> ReferenceArrays:
+    """The table's reference."""
+    return ReferenceArrays(
+        view2(t, SLOT_REF_STATE), view2(t, SLOT_REF_DOT), view2(t, SLOT_REF_DDOT),
+        view1(t, SLOT_MASK),
     )  # fmt: skip
-    b[SINGLE_STEPS] += 1.0
-    return status
+
+
+@njit(cache=True, inline="always")
+def wind_from_table(t: np.ndarray, k: int) -> WindArrays:
+    """Row ``k`` of the table's wind profiles."""
+    n = int(view1(t, SLOT_WIND_LENGTH)[k])
+    return WindArrays(
+        int(view1(t, SLOT_WIND_KIND)[k]), view2(t, SLOT_WIND_ALTITUDE)[k, :n],
+        view2(t, SLOT_WIND_FPS)[k, :n],
+    )  # fmt: skip

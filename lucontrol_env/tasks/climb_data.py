@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from lucontrol_env.io import atomic_write_files, to_jsonable
 from lucontrol_env.model.airframe import (
     DATA_DIR,
     Airframe,
@@ -40,8 +41,10 @@ from lucontrol_env.model.airframe import (
     load_airframe,
     read_npz_arrays,
 )
+from lucontrol_env.model.dynamics import state_derivative_nominal
 from lucontrol_env.model.integrate import advance, substeps_for
 from lucontrol_env.model.state import IALPHA, ID, IH, IQ, ITHETA, IV, N_STATE
+from lucontrol_env.sim.action import ActionMap
 from lucontrol_env.tasks.references import Reference
 
 CLIMB_FILE = DATA_DIR / "climb_reference.npz"
@@ -121,7 +124,8 @@ def build_climb_reference(
     t_opt = np.asarray(time_s, dtype=float)
     xs, us = np.asarray(states, dtype=float), np.asarray(controls, dtype=float)
     n_steps = int(np.floor(t_opt[-1] / dt_s + 1e-9))
-    lower, upper = airframe.control_lower, airframe.control_upper
+    action_map = ActionMap.of(airframe)
+    lower, upper = action_map.lower, action_map.upper
 
     def x_opt(t: float) -> np.ndarray:
         return np.array([np.interp(t, t_opt, xs[:, i]) for i in range(N_STATE)])
@@ -157,7 +161,6 @@ def tabulate(
     metadata: dict[str, Any] | None = None,
 ) -> Reference:
     """Derivatives of a run-time trajectory (see the module docstring) packed as a Reference."""
-    from lucontrol_env.model.dynamics import state_derivative_nominal
 
     sd = np.array(
         [state_derivative_nominal(airframe, s, u) for s, u in zip(state, control, strict=True)]
@@ -190,7 +193,6 @@ def save_climb_reference(
 ) -> tuple[Path, Path]:
     """Write the reference (npz) and its manifest (JSON with the npz's SHA-256) together: both are
     written to temporary files first, then renamed, so an interruption leaves the old pair intact."""
-    from lucontrol_env.io import atomic_write_files, to_jsonable
 
     if reference.control is None:
         raise ValueError(f"reference {reference.name!r} has no controls u*(t) to save with it")

@@ -28,6 +28,8 @@ from typing import Any
 
 import numpy as np
 
+from lucontrol_env.model.airframe import load_airframe
+from lucontrol_env.model.trim import solve_trim
 from lucontrol_env.tasks.suites import Case
 
 POINT_TO_POINT_ENV_ID = "LuPointToPoint-v0"
@@ -50,9 +52,6 @@ def _log_uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
 
 
 def _trimmable(altitude_ft: float, mach: float) -> bool:
-    from lucontrol_env.model.airframe import load_airframe
-    from lucontrol_env.model.trim import solve_trim
-
     return bool(solve_trim(load_airframe(), altitude_ft, mach).feasible)
 
 

@@ -63,8 +63,9 @@ from typing import Any
 
 import numpy as np
 
-from lucontrol_env.model.airframe import G_FPS2, Airframe
+from lucontrol_env.model.airframe import G_FPS2, Airframe, load_airframe
 from lucontrol_env.model.state import STATE_NAMES
+from lucontrol_env.sim.kernel import GROUND_ALTITUDE_FT
 from lucontrol_env.trajopt._casadi import require_casadi
 from lucontrol_env.trajopt.collocation import (
     CollocationSettings,
@@ -374,12 +375,8 @@ def solve_min_time_climb(
         ``problem_settings`` records the options, the coarse solve and the wall times.
     """
     if airframe is None:
-        from lucontrol_env.model.airframe import load_airframe
-
         airframe = load_airframe()
     if ground_altitude_ft is None:
-        from lucontrol_env.sim.kernel import GROUND_ALTITUDE_FT
-
         ground_altitude_ft = GROUND_ALTITUDE_FT
     if alpha_range_deg is None:
         alpha_min_rad, alpha_max_rad = attached_flow_alpha_range_rad(airframe)

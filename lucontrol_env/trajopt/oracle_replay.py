@@ -21,10 +21,21 @@ from __future__ import annotations
 
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
+import lucontrol_env  # noqa: F401 - registers the ids
 from lucontrol_env.model.state import IH
-from lucontrol_env.trajopt.oracle import OracleSolution
+from lucontrol_env.sim.action import ActionMap
+from lucontrol_env.sim.kernel import GROUND_ALTITUDE_FT
+from lucontrol_env.sim.linearise import EPS_U, EPS_X, jacobians_along
+from lucontrol_env.sim.metrics import CHALLENGE_ALTITUDE_LIMIT_FT, CHALLENGE_MACH_LIMIT
+from lucontrol_env.trajopt.oracle import (
+    OracleProblem,
+    OracleSettings,
+    OracleSolution,
+    solve_oracle_refined,
+)
 
 _DEG = np.pi / 180.0
 _N_FEEDBACK = 5  # V, alpha, theta, q, h
@@ -48,8 +59,6 @@ def tracking_gains(
     m: Any, x_nom: np.ndarray, u_nom: np.ndarray, dt_s: float, n_substeps: int
 ) -> np.ndarray:
     """The time-varying LQR gains ``K_j`` (shape ``(M, 2, 5)``) of the module docstring."""
-    from lucontrol_env.sim.linearise import EPS_U, EPS_X, jacobians_along
-
     n_steps = x_nom.shape[0]
     a6, b6 = np.empty((n_steps, 6, 6)), np.empty((n_steps, 6, 2))
     jacobians_along(m, np.ascontiguousarray(x_nom), np.ascontiguousarray(u_nom), dt_s,
@@ -86,7 +95,8 @@ def replay(env: Any, solution: OracleSolution, feedback: bool = True) -> dict[st
     base.reset(seed=0)
     dt, n_steps = base.control_dt_s, base.max_episode_steps
     x_nom, u_nom = nominal_path(solution, dt, n_steps)
-    lo, hi = base.airframe.control_lower, base.airframe.control_upper
+    action_map = ActionMap.of(base.airframe)
+    lo, hi = action_map.lower, action_map.upper
     gains = (
         tracking_gains(base.airframe.arrays, x_nom, u_nom, dt, base.n_substeps)
         if feedback
@@ -102,7 +112,7 @@ def replay(env: Any, solution: OracleSolution, feedback: bool = True) -> dict[st
             u = u - gains[j] @ dx
         u = np.clip(u, lo, hi)
         largest = np.maximum(largest, np.abs(u - np.clip(u_nom[j], lo, hi)))
-        action = 2.0 * (u - lo) / (hi - lo) - 1.0
+        action = action_map.to_action(u)
         _, _, terminated, truncated, info = base.step(action)
         t = base.time_s
         times.append(t)
@@ -169,13 +179,6 @@ def run_oracle(
         attainable, when the bound is set, the optimiser's own numbers and timings, the open-loop
         replay's metrics and the agreement between replay and optimiser.
     """
-    import gymnasium as gym
-
-    import lucontrol_env  # noqa: F401 - registers the ids
-    from lucontrol_env.envs.flight_env import CHALLENGE_ALTITUDE_LIMIT_FT, CHALLENGE_MACH_LIMIT
-    from lucontrol_env.sim.kernel import GROUND_ALTITUDE_FT
-    from lucontrol_env.trajopt.oracle import OracleProblem, OracleSettings, solve_oracle_refined
-
     settings = settings or OracleSettings()
     env: Any = gym.make(env_id, **dict(env_kwargs or {})).unwrapped
     env.reset(seed=0)
@@ -183,8 +186,8 @@ def run_oracle(
     problem = OracleProblem(
         reference=env.reference,
         initial_state=env.state,
-        control_lower=env.airframe.control_lower,
-        control_upper=env.airframe.control_upper,
+        control_lower=ActionMap.of(env.airframe).lower,
+        control_upper=ActionMap.of(env.airframe).upper,
         ground_altitude_ft=-1e4 if ground is None else float(ground),
     )
     solution = solve_oracle_refined(

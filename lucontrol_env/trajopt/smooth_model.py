@@ -23,6 +23,8 @@ from typing import Any
 
 from lucontrol_env.model.airframe import G_FPS2, Airframe
 from lucontrol_env.trajopt._casadi import require_casadi
+from lucontrol_env.trajopt.climb import build_climb_surrogates
+from lucontrol_env.trajopt.smooth_atmosphere import smooth_atmosphere
 from lucontrol_env.trajopt.surrogates import SurrogateKind
 
 
@@ -52,8 +54,6 @@ def build_smooth_model(
 ) -> SmoothModel:
     """The nominal model of ``airframe`` as CasADi functions (see the module docstring)."""
     ca = require_casadi()
-    from lucontrol_env.trajopt.climb import build_climb_surrogates
-    from lucontrol_env.trajopt.smooth_atmosphere import smooth_atmosphere
 
     tables = build_climb_surrogates(airframe, surrogate)
     mass, s, c = airframe.mass_slug, airframe.wing_area_ft2, airframe.mac_ft

@@ -1,0 +1,239 @@
+"""The one owner of every environment parameter: :class:`FlightConfig`, built and checked once.
+
+The single environment and the vector environment both take a :class:`FlightConfig` (the vector
+env's lanes all fly one); a new parameter is one field here, its check in :meth:`FlightConfig.build`,
+and, if the compiled step needs it, one field of :class:`~lucontrol_env.sim.core.FlightSetup`.
+:meth:`FlightConfig.draw_episode` picks one episode's perturbation, wind and aero scale (the
+randomisation, then the reset options), for one env or for each lane of a vector env.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from lucontrol_env.model.airframe import Airframe, load_airframe
+from lucontrol_env.model.state import IH, STATE_LOWER, STATE_UPPER
+from lucontrol_env.model.wind import WindProfile, make_wind
+from lucontrol_env.sim.action import N_ACTIONS
+from lucontrol_env.sim.core import FlightSetup
+from lucontrol_env.sim.kernel import GROUND_ALTITUDE_FT
+from lucontrol_env.sim.observation import OBS_BOUND, OBS_DIM
+from lucontrol_env.tasks.references import Reference
+from lucontrol_env.tasks.scenarios import (
+    Perturbation,
+    RandomisationSpec,
+    parse_aero_scale,
+    parse_perturbation,
+    parse_randomisation,
+)
+
+#: The default control interval (s): 50 Hz.
+DEFAULT_CONTROL_DT_S = 0.02
+#: The control intervals an env accepts (s): ``(0, MAX_CONTROL_DT_S]``.
+MAX_CONTROL_DT_S = 1.0
+RENDER_MODES = ("rgb_array",)
+#: Keys of ``reset(options=...)`` that set one episode's scenario.
+EPISODE_OPTION_KEYS = ("perturbation", "wind", "aero_scale")
+_DEG = np.pi / 180.0
+
+
+def check_control_dt(control_dt_s: Any) -> float:
+    """A control interval in (0, ``MAX_CONTROL_DT_S``] s, as a float.
+
+    Raises:
+        ValueError: Otherwise, saying what is allowed.
+    """
+    try:
+        dt = float(control_dt_s)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(
+            f"control_dt_s must be a number in (0, {MAX_CONTROL_DT_S:g}] s; got {control_dt_s!r}"
+        ) from exc
+    if not (np.isfinite(dt) and 0.0 < dt <= MAX_CONTROL_DT_S):
+        raise ValueError(
+            f"control_dt_s must be in (0, {MAX_CONTROL_DT_S:g}] s; got {control_dt_s!r}"
+        )
+    return dt
+
+
+def parse_ground(ground_altitude_ft: Any) -> float | None:
+    """Check the ``ground_altitude_ft`` option: a finite altitude in ft, or ``None`` (no ground).
+
+    Raises:
+        ValueError: If it is neither, or lies outside the state envelope's altitude range.
+    """
+    if ground_altitude_ft is None:
+        return None
+    lo, hi = float(STATE_LOWER[IH]), float(STATE_UPPER[IH])
+    message = (
+        f"ground_altitude_ft must be a number of ft in [{lo:g}, {hi:g}] or None (no ground); "
+        f"got {ground_altitude_ft!r}"
+    )
+    try:
+        value = float(ground_altitude_ft)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(message) from exc
+    if not (np.isfinite(value) and lo <= value <= hi):
+        raise ValueError(message)
+    return value
+
+
+def ground_param(ground_altitude_ft: float | None) -> float:
+    """The compiled step's ground in ft: ``-inf`` for no ground."""
+    return -np.inf if ground_altitude_ft is None else float(ground_altitude_ft)
+
+
+def _positive_or_zero(value: float | None, name: str) -> float:
+    if value is None:
+        return 0.0
+    try:
+        v = float(value)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a positive number or None; got {value!r}") from exc
+    if not np.isfinite(v) or v <= 0.0:
+        raise ValueError(f"{name} must be a positive number or None; got {value!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class FlightConfig:
+    """Everything one environment flies, checked (build it with :meth:`build`).
+
+    Attributes:
+        reference: The reference trajectory (and nominal initial state).
+        airframe: Model tables and actuator limits.
+        control_dt_s: Control interval (s).
+        perturbation: Offsets of the initial state.
+        wind: The wind profile (none, the paper's Eq. 32, or a table).
+        aero_scale: Truth-model factors on CL, CD, Cm (3,).
+        randomisation: Drawn at every reset, or ``None``.
+        render_mode: ``None`` or ``"rgb_array"``.
+        rate_limit_rad_s: Stabilator rate limit (rad/s); 0: none.
+        engine_lag_s: Engine time constant (s); 0: none.
+        ground_altitude_ft: The ground (ft), or ``None`` for none.
+    """
+
+    reference: Reference
+    airframe: Airframe
+    control_dt_s: float
+    perturbation: Perturbation
+    wind: WindProfile
+    aero_scale: np.ndarray
+    randomisation: RandomisationSpec | None
+    render_mode: str | None
+    rate_limit_rad_s: float
+    engine_lag_s: float
+    ground_altitude_ft: float | None
+
+    @classmethod
+    def build(
+        cls,
+        reference: Reference,
+        *,
+        perturbation: dict | Perturbation | None = None,
+        wind: Any = None,
+        aero_scale: Any = None,
+        control_dt_s: float = DEFAULT_CONTROL_DT_S,
+        randomisation: Any = None,
+        render_mode: str | None = None,
+        stabilator_rate_limit_deg_s: float | None = None,
+        engine_lag_s: float | None = None,
+        ground_altitude_ft: float | None = GROUND_ALTITUDE_FT,
+        airframe: Airframe | None = None,
+    ) -> FlightConfig:
+        """Check every argument (the env classes' arguments, documented there) and build the config.
+
+        Raises:
+            ValueError: On a bad argument, saying what is allowed.
+        """
+        if not isinstance(reference, Reference):
+            raise ValueError(f"reference must be a Reference; got {type(reference).__name__}")
+        dt = check_control_dt(control_dt_s)
+        if render_mode is not None and render_mode not in RENDER_MODES:
+            raise ValueError(f"render_mode must be None or 'rgb_array'; got {render_mode!r}")
+        return cls(
+            reference=reference,
+            airframe=airframe or load_airframe(),
+            control_dt_s=dt,
+            perturbation=parse_perturbation(perturbation),
+            wind=make_wind(wind),
+            aero_scale=parse_aero_scale(aero_scale),
+            randomisation=parse_randomisation(randomisation),
+            render_mode=render_mode,
+            rate_limit_rad_s=_positive_or_zero(
+                stabilator_rate_limit_deg_s, "stabilator_rate_limit_deg_s"
+            )
+            * _DEG,
+            engine_lag_s=_positive_or_zero(engine_lag_s, "engine_lag_s"),
+            ground_altitude_ft=parse_ground(ground_altitude_ft),
+        )
+
+    @property
+    def max_episode_steps(self) -> int:
+        """Steps to the end of the reference."""
+        return int(np.ceil(self.reference.duration_s / self.control_dt_s - 1e-9))
+
+    def flight_setup(self, max_steps: int | None = None) -> FlightSetup:
+        """The flight core's shared parameters (truncation at ``max_steps``, default the end of
+        the reference)."""
+        return FlightSetup(
+            control_dt_s=self.control_dt_s,
+            max_steps=self.max_episode_steps if max_steps is None else int(max_steps),
+            rate_limit_rad_s=self.rate_limit_rad_s,
+            engine_lag_s=self.engine_lag_s,
+            ground_ft=ground_param(self.ground_altitude_ft),
+        )
+
+    def draw_episode(
+        self, rng: Any, options: Mapping[str, Any]
+    ) -> tuple[Perturbation, WindProfile, np.ndarray]:
+        """One episode's perturbation, wind and aero scale: the configured ones, or a draw of the
+        randomisation from ``rng``; then ``options`` (keys of ``EPISODE_OPTION_KEYS``) override.
+
+        ``rng`` is only called with a randomisation (it may be a callable returning the generator,
+        so that a lane's generator is loaded only when it is drawn from).
+        """
+        pert, wind, scale = self.perturbation, self.wind, self.aero_scale
+        if self.randomisation is not None:
+            generator = rng() if callable(rng) else rng
+            pert, wind_on, scale = self.randomisation.sample(generator)
+            wind = make_wind("paper" if wind_on else None)
+        if "perturbation" in options:
+            pert = parse_perturbation(options["perturbation"])
+        if "wind" in options:
+            wind = make_wind(options["wind"])
+        if "aero_scale" in options:
+            scale = parse_aero_scale(options["aero_scale"])
+        return pert, wind, scale
+
+
+def single_spaces() -> tuple[spaces.Box, spaces.Box]:
+    """One aircraft's observation space (float32, ``OBS_DIM``, within +-``OBS_BOUND``) and action
+    space (float32 [-1, 1]^2)."""
+    return (
+        spaces.Box(-OBS_BOUND, OBS_BOUND, shape=(OBS_DIM,), dtype=np.float32),
+        spaces.Box(-1.0, 1.0, shape=(N_ACTIONS,), dtype=np.float32),
+    )
+
+
+def check_options(options: Any, allowed: tuple[str, ...]) -> dict[str, Any]:
+    """``reset`` options as a dict with keys among ``allowed``.
+
+    Raises:
+        ValueError: If ``options`` is not a mapping or has other keys.
+    """
+    if options is not None and not isinstance(options, Mapping):
+        raise ValueError(
+            f"reset options must be a dict with keys among {list(allowed)}; "
+            f"got {type(options).__name__}"
+        )
+    options = dict(options or {})
+    unknown = sorted(set(options) - set(allowed))
+    if unknown:
+        raise ValueError(f"unknown reset options {unknown}; allowed: {list(allowed)}")
+    return options

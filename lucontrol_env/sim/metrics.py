@@ -1,0 +1,89 @@
+"""The benchmark metrics of a flight, from its record: E_max, E_bar (Eq. 23), Mach error, ending.
+
+``E_max`` is the largest ``|h - h_ref|`` over the flight, ``E_bar = (1 / t_f) integral |h - h_ref| dt``
+over the time flown (trapezoid rule in the compiled step), the Mach error the largest
+``|M - M_ref|`` where the reference defines a velocity. A crash or departure is reported as such.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from lucontrol_env.sim.kernel import STATUS_CRASH, STATUS_OK, STATUS_REASONS
+from lucontrol_env.sim.layout import (
+    METRIC_CLIPPED,
+    METRIC_EINT,
+    METRIC_EMAX,
+    METRIC_MACH,
+    METRIC_TIME,
+)
+
+#: The Challenge's limits (Sec. VI): altitude error (ft) and Mach error.
+CHALLENGE_ALTITUDE_LIMIT_FT = 50.0
+CHALLENGE_MACH_LIMIT = 0.01
+#: ``reason`` of a flight truncated by ``max_episode_steps`` before the end of its reference.
+TIME_LIMIT_REASON = "max_episode_steps reached"
+
+
+def episode_summary(
+    metrics: np.ndarray, status: int, duration_s: float, has_mach_reference: bool
+) -> dict[str, Any]:
+    """The metrics reported at episode end (Eq. 23 for E_bar, over the time flown).
+
+    Args:
+        metrics: The flight's metrics (layout :data:`~lucontrol_env.sim.layout.METRICS`).
+        status: Its termination status (``STATUS_*``).
+        duration_s: The reference's duration (s).
+        has_mach_reference: Whether the reference defines a velocity (the Mach error counts).
+    """
+    flown = float(metrics[METRIC_TIME])
+    e_max = float(metrics[METRIC_EMAX])
+    mach_err = float(metrics[METRIC_MACH]) if has_mach_reference else 0.0
+    finished = status == STATUS_OK
+    return {
+        "E_max_ft": e_max,
+        "E_bar_ft": float(metrics[METRIC_EINT]) / flown if flown > 0 else 0.0,
+        "max_mach_error": mach_err,
+        "within_challenge_limits": bool(
+            finished and e_max <= CHALLENGE_ALTITUDE_LIMIT_FT and mach_err <= CHALLENGE_MACH_LIMIT
+        ),
+        "crashed": status == STATUS_CRASH,
+        "departed": status not in (STATUS_OK, STATUS_CRASH),
+        "finished": finished,
+        "reason": STATUS_REASONS[status] or "end of reference",
+        "time_flown_s": flown,
+        "duration_s": duration_s,
+        "clipped_actions": int(metrics[METRIC_CLIPPED]),
+    }
+
+
+def running_metrics(metrics: np.ndarray, status: int) -> dict[str, Any]:
+    """E_max and E_bar (Eq. 23, over the time flown) in ft of the flight so far, and whether it
+    crashed or departed: the keys SB3's ``Monitor`` records (``info_keywords``)."""
+    flown = float(metrics[METRIC_TIME])
+    return {
+        "E_max_ft": float(metrics[METRIC_EMAX]),
+        "E_bar_ft": float(metrics[METRIC_EINT]) / flown if flown > 0 else 0.0,
+        "crashed": status == STATUS_CRASH,
+        "departed": status not in (STATUS_OK, STATUS_CRASH),
+    }
+
+
+def running_metrics_batch(metrics: np.ndarray, status: np.ndarray) -> dict[str, np.ndarray]:
+    """:func:`running_metrics` of N flights at once: arrays over the flights.
+
+    Args:
+        metrics: (N, ``N_METRICS``).
+        status: (N,) statuses.
+    """
+    flown = metrics[:, METRIC_TIME]
+    return {
+        "E_max_ft": metrics[:, METRIC_EMAX].copy(),
+        "E_bar_ft": np.divide(
+            metrics[:, METRIC_EINT], flown, out=np.zeros(flown.shape[0]), where=flown > 0
+        ),
+        "crashed": status == STATUS_CRASH,
+        "departed": (status != STATUS_OK) & (status != STATUS_CRASH),
+    }
