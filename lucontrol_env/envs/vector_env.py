@@ -63,15 +63,13 @@ from lucontrol_env.sim.kernel import STATUS_BAD_ACTION, STATUS_OK, STATUS_REASON
 from lucontrol_env.sim.layout import (
     FLIGHT,
     FLIGHT_ENDED,
-    FLIGHT_METRICS,
     FLIGHT_REWARD,
     FLIGHT_STATUS,
     FLIGHT_STEPS,
     FLIGHT_TERMINATED,
     FLIGHT_TRUNCATED,
-    METRIC_CLIPPED,
 )
-from lucontrol_env.sim.metrics import TIME_LIMIT_REASON, episode_summary, running_metrics_batch
+from lucontrol_env.sim.metrics import TIME_LIMIT_REASON, episode_summary
 from lucontrol_env.tasks.catalog import (
     CLIMB_ID,
     ENV_IDS,
@@ -262,22 +260,13 @@ class LuVectorEnv(VectorEnv):
                 infos["_final_info"] = ended_now.copy()
             else:
                 infos.update(end_info)
+        snapshot = flights.copy()
         if self.step_info:
-            infos.update(
-                step_infos(
-                    flights[:, FLIGHT.terms], stepped, self.time_s,
-                    flights[:, FLIGHT_METRICS + METRIC_CLIPPED],
-                )
-            )  # fmt: skip
-            for key, value in running_metrics_batch(
-                flights[:, FLIGHT.metrics], flights[:, FLIGHT_STATUS]
-            ).items():
-                infos[key] = value
-                infos[f"_{key}"] = stepped
+            infos.update(step_infos(snapshot, stepped, self.control_dt_s))
         obs = self._obs.copy()
-        rewards = flights[:, FLIGHT_REWARD].copy()
-        terminated = flights[:, FLIGHT_TERMINATED] != 0.0
-        truncated = flights[:, FLIGHT_TRUNCATED] != 0.0
+        rewards = snapshot[:, FLIGHT_REWARD]
+        terminated = snapshot[:, FLIGHT_TERMINATED] != 0.0
+        truncated = snapshot[:, FLIGHT_TRUNCATED] != 0.0
         if self.render_mode is not None and stepped0:
             self._history.append(self._history_row())
         if n_done and mode is AutoresetMode.SAME_STEP:

@@ -13,6 +13,15 @@ from typing import Any
 import numpy as np
 from gymnasium.utils import seeding
 
+from lucontrol_env.sim.layout import (
+    FLIGHT,
+    FLIGHT_METRICS,
+    FLIGHT_STATUS,
+    FLIGHT_STEPS,
+    FLIGHT_TERMS,
+    METRIC_CLIPPED,
+)
+from lucontrol_env.sim.metrics import running_metrics_batch
 from lucontrol_env.tasks.scenarios import Perturbation
 
 _MASK64 = (1 << 64) - 1
@@ -147,24 +156,29 @@ def reset_infos(
     }
 
 
-def step_infos(
-    terms: np.ndarray, stepped: np.ndarray, time_s: np.ndarray, clipped: np.ndarray
-) -> dict[str, Any]:
-    """Reward terms, time and clipped-action counts of the environments ``stepped``.
+def step_infos(snapshot: np.ndarray, stepped: np.ndarray, dt_s: float) -> dict[str, Any]:
+    """Reward terms, time, clipped-action counts and the running metrics of every environment, in
+    Gymnasium's vector convention, from a snapshot of the flight records taken after the step.
+
+    The values are columns of ``snapshot`` (or arrays computed from them), so the caller hands
+    over a fresh copy that nothing changes afterwards. An environment reset instead of stepped
+    (``stepped`` False) has a fresh record: its reward terms are 0.
 
     Args:
-        terms: Reward terms (N, 6): reward, then the ``REWARD_TERM_NAMES`` terms.
+        snapshot: Copy of the flight records (N, ``FLIGHT_LEN``) after the step.
         stepped: Bool mask of the environments stepped (not reset) this call.
-        time_s: Episode time of each environment (N,).
-        clipped: Clipped-action counts (N,).
+        dt_s: Control interval (s).
     """
-    values = {
-        name: np.where(stepped, terms[:, c + 1], 0.0) for c, name in enumerate(REWARD_TERM_NAMES)
-    }
-    values["time_s"] = time_s
-    values["clipped_actions"] = clipped.astype(np.int64)
     infos: dict[str, Any] = {}
-    for key, v in values.items():
-        infos[key] = v
+    for c, name in enumerate(REWARD_TERM_NAMES):
+        infos[name] = snapshot[:, FLIGHT_TERMS + 1 + c]
+        infos[f"_{name}"] = stepped
+    infos["time_s"] = snapshot[:, FLIGHT_STEPS] * dt_s
+    infos["_time_s"] = stepped
+    infos["clipped_actions"] = snapshot[:, FLIGHT_METRICS + METRIC_CLIPPED].astype(np.int64)
+    infos["_clipped_actions"] = stepped
+    running = running_metrics_batch(snapshot[:, FLIGHT.metrics], snapshot[:, FLIGHT_STATUS])
+    for key, value in running.items():
+        infos[key] = value
         infos[f"_{key}"] = stepped
     return infos

@@ -72,7 +72,8 @@ def running_metrics(metrics: np.ndarray, status: int) -> dict[str, Any]:
 
 
 def running_metrics_batch(metrics: np.ndarray, status: np.ndarray) -> dict[str, np.ndarray]:
-    """:func:`running_metrics` of N flights at once: arrays over the flights.
+    """:func:`running_metrics` of N flights at once: arrays over the flights (``E_max_ft`` a
+    view of ``metrics``).
 
     Args:
         metrics: (N, ``N_METRICS``).
@@ -80,7 +81,7 @@ def running_metrics_batch(metrics: np.ndarray, status: np.ndarray) -> dict[str, 
     """
     flown = metrics[:, METRIC_TIME]
     return {
-        "E_max_ft": metrics[:, METRIC_EMAX].copy(),
+        "E_max_ft": metrics[:, METRIC_EMAX],
         "E_bar_ft": np.divide(
             metrics[:, METRIC_EINT], flown, out=np.zeros(flown.shape[0]), where=flown > 0
         ),

@@ -30,9 +30,10 @@ import numpy as np
 
 from lucontrol_env.model.airframe import load_airframe
 from lucontrol_env.model.trim import solve_trim
+from lucontrol_env.tasks.catalog import POINT_TO_POINT_ID
 from lucontrol_env.tasks.suites import Case
 
-POINT_TO_POINT_ENV_ID = "LuPointToPoint-v0"
+POINT_TO_POINT_ENV_ID = POINT_TO_POINT_ID
 DEFAULT_SEED = 2026
 DEFAULT_SIZE = 20
 KINDS = ("climb", "descent", "accelerate", "decelerate", "combined")

@@ -20,9 +20,10 @@ from typing import Any
 
 import numpy as np
 
+from lucontrol_env.tasks.catalog import CHALLENGE_IDS, CLIMB_ID
 from lucontrol_env.tasks.scenarios import parse_aero_scale, parse_perturbation
 
-CLIMB_ENV_ID = "LuClimb-v0"
+CLIMB_ENV_ID = CLIMB_ID
 
 
 @dataclass(frozen=True)
@@ -115,7 +116,7 @@ SUITES: dict[str, tuple[Case, ...]] = {
         Case(CLIMB_ENV_ID, "aero +30 %", aero_scale=1.3),
         Case(CLIMB_ENV_ID, "aero -30 %", aero_scale=0.7),
     ),
-    "challenge": tuple(Case(f"LuChallenge{k}-v0", f"task {k}") for k in (1, 2, 3)),
+    "challenge": tuple(Case(env_id, f"task {k}") for k, env_id in CHALLENGE_IDS.items()),
 }
 
 
