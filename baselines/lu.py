@@ -35,12 +35,14 @@ import time
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 from baselines import lu_law
-from baselines.registry import POLICIES
 from lucontrol_env.model.airframe import Airframe, load_airframe
 from lucontrol_env.sim.observation import OBS_DIM
+from lucontrol_env.tasks.catalog import ENV_IDS
+from lucontrol_env.tasks.climb_data import load_climb_reference
 
 _DEG = np.pi / 180.0
 #: Typical scale of each variable's error (internal units) that normalises its weight.
@@ -301,10 +303,6 @@ def make_controller(name: str, env_id: str | None = None, env: Any = None, **kwa
     return CONTROLLERS[name](**kwargs)
 
 
-for _name in CONTROLLERS:
-    POLICIES[_name] = lambda env_id, env, _n=_name: make_controller(_n, env_id, env)
-
-
 def sample_observations(env: Any, n: int, seed: int = 0, steps: int = 200) -> np.ndarray:
     """Realistic observations for timing: one flight of ``env`` under lu3, rows repeated with
     small noise on the state to ``n`` rows."""
@@ -338,20 +336,14 @@ def benchmark_control_rate(
     Returns:
         Evaluations per second (batch size times calls per second).
     """
-    import gymnasium as gym
-
-    import lucontrol_env
-
     if env_id is None:
         try:
-            from lucontrol_env.tasks.climb_data import load_climb_reference
-
             load_climb_reference()
             env_id = "LuClimb-v0"
         except Exception:
             env_id = "LuChallenge1-v0"
-    if env_id not in lucontrol_env.ENV_IDS:
-        raise ValueError(f"unknown env {env_id!r}; allowed: {', '.join(lucontrol_env.ENV_IDS)}")
+    if env_id not in ENV_IDS:
+        raise ValueError(f"unknown env {env_id!r}; allowed: {', '.join(ENV_IDS)}")
     env = gym.make(env_id)
     policy = make_controller(name, env_id, env)
     obs = sample_observations(env, max(int(n_envs), 1))

@@ -30,7 +30,6 @@ from typing import Any
 import numpy as np
 
 from baselines.lu import LuControllerIII, _env_airframe
-from baselines.registry import POLICIES
 from lucontrol_env.model.state import IALPHA, IH, IQ, ITHETA, IV, STATE_OBS_SCALE
 from lucontrol_env.sim.observation import (
     DOT_TIME_S,
@@ -103,4 +102,7 @@ class LuGammaPolicy:
         return self.law.predict(obs, state, episode_start, deterministic)
 
 
-POLICIES["lu3-gamma"] = lambda env_id, env: LuGammaPolicy(airframe=_env_airframe(env))
+def make_lu_gamma(env_id: str | None = None, env: Any = None, **kwargs: Any) -> LuGammaPolicy:
+    """The ``lu3-gamma`` policy for an env (its nominal tables when at hand)."""
+    kwargs.setdefault("airframe", _env_airframe(env))
+    return LuGammaPolicy(**kwargs)

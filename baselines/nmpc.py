@@ -40,7 +40,6 @@ from typing import Any
 import numpy as np
 from scipy.optimize import lsq_linear
 
-from baselines.registry import POLICIES
 from lucontrol_env.model.airframe import Airframe, load_airframe
 from lucontrol_env.model.state import IH, ITHETA, IV
 from lucontrol_env.sim.linearise import EPS_U, EPS_X, propagate_with_jacobians
@@ -254,6 +253,3 @@ def make_nmpc(env_id: str | None = None, env: Any = None, **kwargs: Any) -> NMPC
     kwargs.setdefault("reference", reference if isinstance(reference, Reference) else None)
     kwargs.setdefault("airframe", airframe if isinstance(airframe, Airframe) else None)
     return NMPCPolicy(**kwargs)
-
-
-POLICIES["nmpc"] = lambda env_id, env: make_nmpc(env_id, env)

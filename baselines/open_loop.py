@@ -11,9 +11,9 @@ from __future__ import annotations
 
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
-from baselines.registry import POLICIES
 from lucontrol_env.model.airframe import load_airframe
 from lucontrol_env.sim.observation import TIME_SCALE_S, as_observation_batch
 from lucontrol_env.tasks.references import Reference
@@ -76,10 +76,6 @@ class OpenLoopPolicy:
 def make_open_loop(env_id: str, env: Any = None) -> OpenLoopPolicy:
     """The ``open-loop`` policy for an env (its reference, control interval and limits)."""
     if env is None:
-        import gymnasium as gym
-
-        import lucontrol_env  # noqa: F401  (registers the ids)
-
         env = gym.make(env_id)
     base = getattr(env, "unwrapped", env)
     reference = getattr(base, "reference", None)
@@ -93,6 +89,3 @@ def make_open_loop(env_id: str, env: Any = None) -> OpenLoopPolicy:
     if not isinstance(reference, Reference):
         raise ValueError(f"the env {env_id!r} exposes no reference trajectory to replay")
     return OpenLoopPolicy(reference, dt, airframe.control_lower, airframe.control_upper)
-
-
-POLICIES["open-loop"] = make_open_loop

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import io
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
 from lucontrol_env.envs.rollout import FlightRecord
+from lucontrol_env.io import atomic_write_bytes
 from lucontrol_env.model.state import IH
 
 _DEG = 180.0 / np.pi
@@ -46,7 +48,6 @@ def plot_flights(
         scenario: The flight's perturbation / wind / aero scale, written under the title.
     """
     plt = _pyplot()
-    from lucontrol_env.io import atomic_write_bytes
 
     # A constant Delta (controllers I and III) says nothing a panel would show.
     has_delta = any("delta_s" in r.extras and np.ptp(r.extras["delta_s"]) > 1e-9 for r in records)
@@ -84,8 +85,6 @@ def plot_flights(
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    import io
-
     buf = io.BytesIO()
     fig.savefig(buf, format=Path(path).suffix.lstrip(".").lower() or "png", dpi=110)
     plt.close(fig)

@@ -1,4 +1,4 @@
-"""The shipped pretrained agents, registered in :data:`baselines.registry.POLICIES`.
+"""The shipped pretrained agents (registered in :data:`baselines.registry.POLICIES`).
 
 Every ``baselines/pretrained/<name>.zip`` with a metadata file ``<name>.json`` (and, if it was
 trained with VecNormalize, ``<name>_vecnormalize.pkl``) registers ``<name>``; the metadata's
@@ -33,7 +33,8 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-from baselines.registry import POLICIES
+from baselines.sb3_loading import SB3Policy, load_sb3_policy
+from lucontrol_env.tasks.catalog import incremental_env_id
 
 PRETRAINED_DIR = Path(__file__).resolve().parent / "pretrained"
 
@@ -52,8 +53,6 @@ def sb3_env(meta: dict[str, Any], env_id: str | None = None) -> dict[str, Any]:
         env_id: The plain env id (default: the one it was trained on, the first of
             ``meta["env_ids"]`` for an agent trained on several).
     """
-    from lucontrol_env.envs.registration import incremental_env_id
-
     base = env_id or (meta.get("env_ids") or [meta["env_id"]])[0]
     kwargs: dict[str, Any] = {}
     dt = meta.get("control_dt_s", (meta.get("env_kwargs") or {}).get("control_dt_s"))
@@ -104,25 +103,15 @@ def pretrained_info(name: str) -> dict[str, Any] | None:
     return _catalogue().get(name)
 
 
-def load_pretrained(name: str) -> Any:
+def load_pretrained(name: str) -> SB3Policy:
     """Load a shipped agent as an :class:`baselines.sb3_loading.SB3Policy`.
 
     Raises:
         ValueError: If ``name`` is not a shipped agent.
     """
-    from baselines.sb3_loading import load_sb3_policy
-
     meta = pretrained_info(name)
     if meta is None:
         raise ValueError(
             f"no pretrained agent {name!r}; shipped: {', '.join(pretrained_names(True)) or 'none'}"
         )
     return load_sb3_policy(meta["path"])
-
-
-def _register() -> None:
-    for name in pretrained_names(include_aliases=True):
-        POLICIES[name] = lambda env_id, env, _n=name: load_pretrained(_n)
-
-
-_register()

@@ -9,38 +9,61 @@ open-loop replay, the shipped pretrained agents), ``module:object`` (an object w
 from __future__ import annotations
 
 import importlib
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
+from baselines.lu import CONTROLLERS, make_controller
+from baselines.lu_gamma import make_lu_gamma
+from baselines.nmpc import make_nmpc
+from baselines.open_loop import make_open_loop
+from baselines.pretrained import load_pretrained, pretrained_names
+from baselines.sb3_loading import load_sb3_policy
 from baselines.simple import RandomPolicy, TrimHoldPolicy
 
-#: name -> factory(env_id, env) -> policy. Other modules add their entries at import.
-POLICIES: dict[str, Callable[[str, Any], Any]] = {
-    "trim-hold": lambda env_id, env: TrimHoldPolicy(),
-    "random": lambda env_id, env: RandomPolicy(seed=0),
-}
-_PLUGIN_MODULES = (
-    "baselines.lu",
-    "baselines.open_loop",
-    "baselines.nmpc",
-    "baselines.lu_gamma",
-    "baselines.pretrained",
-)
+#: A policy factory: ``factory(env_id, env) -> policy`` (``env`` may be ``None``).
+PolicyFactory = Callable[[str, Any], Any]
 
 
-def _load_plugins() -> None:
-    for name in _PLUGIN_MODULES:
-        try:
-            importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            if exc.name != name:
-                raise
+def _trim_hold(env_id: str, env: Any) -> TrimHoldPolicy:
+    return TrimHoldPolicy()
+
+
+def _random(env_id: str, env: Any) -> RandomPolicy:
+    return RandomPolicy(seed=0)
+
+
+def _controller(name: str) -> PolicyFactory:
+    def build(env_id: str, env: Any) -> Any:
+        return make_controller(name, env_id, env)
+
+    return build
+
+
+def _pretrained(name: str) -> PolicyFactory:
+    def build(env_id: str, env: Any) -> Any:
+        return load_pretrained(name)
+
+    return build
+
+
+def _policy_table() -> dict[str, PolicyFactory]:
+    table: dict[str, PolicyFactory] = {"trim-hold": _trim_hold, "random": _random}
+    table.update({name: _controller(name) for name in CONTROLLERS})
+    table["lu3-gamma"] = make_lu_gamma
+    table["open-loop"] = make_open_loop
+    table["nmpc"] = make_nmpc
+    table.update({name: _pretrained(name) for name in pretrained_names(include_aliases=True)})
+    return table
+
+
+#: name -> factory(env_id, env) -> policy: every registered policy, read-only.
+POLICIES: Mapping[str, PolicyFactory] = MappingProxyType(_policy_table())
 
 
 def policy_names() -> list[str]:
     """All registered policy names."""
-    _load_plugins()
     return sorted(POLICIES)
 
 
@@ -59,18 +82,16 @@ def make_policy(spec: str, env_id: str, env: Any = None) -> Any:
         raise ValueError(
             f"a policy spec must be a non-empty string (a name, module:object, or a .zip); got {spec!r}"
         )
-    _load_plugins()
     if spec in POLICIES:
         return POLICIES[spec](env_id, env)
     if spec.endswith(".zip") or Path(spec).suffix == ".zip":
-        from baselines.sb3_loading import load_sb3_policy
-
         return load_sb3_policy(spec)
     if ":" in spec:
         module_name, _, attr = spec.partition(":")
         if not module_name or not attr:
             raise ValueError(f"policy spec {spec!r} must look like module:object")
         try:
+            # The user's own module, named by the spec: the one import by name in baselines.
             module = importlib.import_module(module_name)
         except Exception as exc:  # noqa: BLE001 - any failure while importing user code
             raise ValueError(

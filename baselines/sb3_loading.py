@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from lucontrol_env.envs.wrappers import incremental_to_env_action
 from lucontrol_env.sim.observation import OBS_DIM, as_observation_batch
 
 VECNORM_SUFFIX = "_vecnormalize.pkl"
@@ -120,8 +121,6 @@ class SB3Policy:
         )
         action = np.asarray(action, dtype=np.float32)
         if self.increment_gain is not None:
-            from baselines.rl.wrappers import incremental_to_env_action
-
             action = incremental_to_env_action(obs, action, self.increment_gain)
         return action, state
 

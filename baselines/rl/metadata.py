@@ -7,6 +7,7 @@ from importlib import metadata as importlib_metadata
 from typing import Any
 
 from baselines.rl.config import TrainConfig
+from lucontrol_env.model.airframe import load_airframe
 
 _PACKAGES = ("lucontrol", "stable-baselines3", "torch", "gymnasium", "numpy", "numba", "rl_zoo3")
 
@@ -25,8 +26,6 @@ def library_versions() -> dict[str, str]:
 def tables_sha256() -> str | None:
     """SHA-256 of the shipped airframe tables the model was trained on."""
     try:
-        from lucontrol_env.model.airframe import load_airframe
-
         return load_airframe().tables_sha256
     except Exception:  # noqa: BLE001 - metadata must not fail training
         return None

@@ -25,7 +25,14 @@ copies) instead of Gymnasium's ``SyncVectorEnv`` of single envs::
 
 from __future__ import annotations
 
+from functools import partial
 from typing import Any
+
+import gymnasium as gym
+
+# Importing any lucontrol_env module registers the ids, also in a runner process that unpickles
+# this module's env creator.
+from lucontrol_env.tasks.catalog import CLIMB_ID, ENV_IDS
 
 
 def rllib_env_id(env_id: str) -> str:
@@ -34,21 +41,15 @@ def rllib_env_id(env_id: str) -> str:
     Raises:
         ValueError: ``env_id`` is not a LuControl id.
     """
-    import lucontrol_env
-
     plain = env_id.split(":", 1)[1] if env_id.startswith("lucontrol_env:") else env_id
-    if plain not in lucontrol_env.ENV_IDS:
-        raise ValueError(f"unknown env {env_id!r}; allowed: {', '.join(lucontrol_env.ENV_IDS)}")
+    if plain not in ENV_IDS:
+        raise ValueError(f"unknown env {env_id!r}; allowed: {', '.join(ENV_IDS)}")
     return f"lucontrol_env:{plain}"
 
 
 def _make_env(env_id: str, env_config: Any) -> Any:
     """The env for RLlib's registry: one env, or with ``num_envs`` in ``env_config`` (RLlib's
     ``vector_entry_point`` mode) LuControl's batched vector env of that many copies."""
-    import gymnasium as gym
-
-    import lucontrol_env  # noqa: F401 - registers the ids in this (runner) process
-
     kwargs = dict(env_config or {})
     num_envs = kwargs.pop("num_envs", None)
     if num_envs is None:
@@ -62,19 +63,15 @@ def register_rllib_envs() -> list[str]:
     """Enter every LuControl id in Ray Tune's env registry so RLlib's remote runners can make the
     plain id (``config.environment("LuClimb-v0")``); call it in the driver before building the
     algorithm. Returns the ids registered."""
-    from functools import partial
-
     from ray.tune.registry import register_env
 
-    import lucontrol_env
-
-    for env_id in lucontrol_env.ENV_IDS:
+    for env_id in ENV_IDS:
         register_env(env_id, partial(_make_env, env_id))
-    return list(lucontrol_env.ENV_IDS)
+    return list(ENV_IDS)
 
 
 def ppo_config(
-    env_id: str = "LuClimb-v0",
+    env_id: str = CLIMB_ID,
     *,
     num_env_runners: int = 2,
     num_envs_per_env_runner: int = 8,

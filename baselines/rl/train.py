@@ -33,8 +33,11 @@ import shutil
 import sys
 import time
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any
+
+import gymnasium as gym
 
 from baselines.rl.callbacks import (
     AtomicCheckpointCallback,
@@ -44,13 +47,17 @@ from baselines.rl.callbacks import (
     save_checkpoint,
 )
 from baselines.rl.config import TrainConfig
+from baselines.rl.hp_checks import check_algo_kwargs
 from baselines.rl.metadata import (
     jsonable_hyperparams,
     library_versions,
     tables_sha256,
     train_command,
 )
+from baselines.rl.vec_wrappers import VEC_EQUIVALENTS
+from baselines.rl.wrappers import INCREMENT_GAIN
 from baselines.rl.zoo import ZooEntry, import_object, read_entry, split_entry
+from lucontrol_env.envs.sb3_vec import make_sb3_vec_env
 from lucontrol_env.io import atomic_write_bytes, atomic_write_text, to_jsonable
 
 MODEL_FILE = "model.zip"
@@ -91,8 +98,6 @@ def load_entry(cfg: TrainConfig) -> ZooEntry:
         ValueError: a broken file or entry, an unknown hyperparameter, a value of the wrong type or
             out of range, or no training budget (neither ``n_timesteps`` nor ``total_timesteps``).
     """
-    from baselines.rl.hp_checks import check_algo_kwargs
-
     entry = read_entry(cfg.hyperparams_path, cfg.env_ids[0])
     entry.update(cfg.extra_hyperparams)
     if cfg.n_envs is not None:
@@ -112,19 +117,19 @@ def load_entry(cfg: TrainConfig) -> ZooEntry:
     return zoo
 
 
-def _env_thunk(env_id: str, entry: ZooEntry, monitor_file: str | None):
-    def make():
-        import gymnasium as gym
-        from stable_baselines3.common.monitor import Monitor
+def _make_env(env_id: str, entry: ZooEntry, monitor_file: str | None) -> Any:
+    """One env copy: the env, the entry's wrappers, SB3's ``Monitor``. A module-level function, so
+    a subprocess that unpickles the thunk imports this module (and with it the registered ids)."""
+    from stable_baselines3.common.monitor import Monitor
 
-        import lucontrol_env  # noqa: F401 - registers the ids (also in subprocesses)
+    env = gym.make(env_id, **entry.env_kwargs)
+    for wrapper in entry.env_wrappers:
+        env = import_object(wrapper)(env)
+    return Monitor(env, filename=monitor_file, **entry.monitor_kwargs)
 
-        env = gym.make(env_id, **entry.env_kwargs)
-        for wrapper in entry.env_wrappers:
-            env = import_object(wrapper)(env)
-        return Monitor(env, filename=monitor_file, **entry.monitor_kwargs)
 
-    return make
+def _env_thunk(env_id: str, entry: ZooEntry, monitor_file: str | None) -> Any:
+    return partial(_make_env, env_id, entry, monitor_file)
 
 
 def _native_vec_env(env_ids: list[str], entry: ZooEntry, n_envs: int, seed: int) -> Any | None:
@@ -133,12 +138,6 @@ def _native_vec_env(env_ids: list[str], entry: ZooEntry, n_envs: int, seed: int)
     installed, or a wrapper without a batched equivalent)."""
     if len(env_ids) != 1:
         return None
-    try:
-        from lucontrol_env.envs.sb3_vec import make_sb3_vec_env
-    except ImportError:
-        return None
-    from baselines.rl.vec_wrappers import VEC_EQUIVALENTS
-
     wrappers = []
     for name in entry.env_wrappers:
         short = name.rsplit(".", 1)[-1]
@@ -386,8 +385,6 @@ def finish_run(
     steps = int(model.num_timesteps)
     transform = None
     if any(w.endswith("IncrementalAction") for w in entry.env_wrappers):
-        from baselines.rl.wrappers import INCREMENT_GAIN
-
         transform = {"kind": "incremental", "gain": INCREMENT_GAIN}
     meta = {
         "algo": cfg.algo,

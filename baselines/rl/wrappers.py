@@ -7,6 +7,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from lucontrol_env.sim.observation import decode_observation
+
 #: Largest change of the env action per step under :class:`IncrementalAction` (full-scale units).
 INCREMENT_GAIN = 0.2
 _PREV = slice(36, 38)
@@ -122,8 +124,6 @@ def tracking_reward(
 ) -> np.ndarray:
     """The tracking part of :class:`TrainingReward` (or of ``terms``) for observation(s) (40,) or
     (N, 40): ``sum_k w_k exp(-|e_{i_k}| / scale_k)`` over the masked tracking errors."""
-    from lucontrol_env.sim.observation import decode_observation
-
     e = np.abs(decode_observation(observation).error)
     return sum(w * np.exp(-e[..., i] / scale) for i, w, scale in terms)
 
