@@ -39,8 +39,8 @@ import gymnasium as gym
 import numpy as np
 
 from baselines import lu_law
+from baselines.policy import BasePolicy
 from lucontrol_env.model.airframe import Airframe, load_airframe
-from lucontrol_env.sim.observation import OBS_DIM
 from lucontrol_env.tasks.catalog import ENV_IDS
 from lucontrol_env.tasks.climb_data import load_climb_reference
 
@@ -111,7 +111,7 @@ def weight_matrix(
     return q
 
 
-class LuController:
+class LuController(BasePolicy):
     """One of Lu's controllers as a policy with Stable-Baselines3's ``predict``.
 
     Args:
@@ -189,41 +189,22 @@ class LuController:
         """The fixed horizon (laws I and III; law II's starting value)."""
         return float(self.params[lu_law.P_DELTA])
 
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        """SB3-style prediction for one observation (40,) or a batch (N, 40).
-
-        Returns:
-            ``(action, state)``: actions in [-1, 1]^2 (float32), shape (2,) or (N, 2); ``state``
-            is passed through. ``self.last_extras["delta_s"]`` holds the Delta used per row.
-        """
-        obs = np.asarray(observation, dtype=np.float64)
-        if obs.shape[-1] != OBS_DIM or obs.ndim not in (1, 2):
-            raise ValueError(
-                f"observation must have shape ({OBS_DIM},) or (N, {OBS_DIM}); got {obs.shape}"
-            )
-        single = obs.ndim == 1
-        obs = np.ascontiguousarray(obs.reshape(-1, OBS_DIM))
+    def _predict_batch(self, obs: np.ndarray, episode_start: np.ndarray) -> np.ndarray:
+        """Actions in [-1, 1]^2 (float32) of the batch; ``self.last_extras["delta_s"]`` holds the
+        Delta used per row."""
+        obs = np.ascontiguousarray(obs)
         n = obs.shape[0]
         if self._delta_filter.shape[0] != n:
             self._delta_filter = np.full(n, self.delta_s)
             self._time_prev = np.full(n, -np.inf)
-        starts = np.zeros(n, dtype=np.bool_)
-        if episode_start is not None:
-            starts[:] = np.asarray(episode_start, dtype=bool).reshape(-1)
         action = np.empty((n, 2), dtype=np.float32)
         delta = np.empty(n)
         lu_law.control_batch(
             self._m, obs, self._lower, self._upper, self.params, self.weights,
-            self._delta_filter, self._time_prev, starts, action, delta,
+            self._delta_filter, self._time_prev, episode_start, action, delta,
         )  # fmt: skip
         self.last_extras = {"delta_s": delta}
-        return (action[0] if single else action), state
+        return action
 
     def __repr__(self) -> str:
         return (

@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from baselines.lu import LuControllerIII, _env_airframe
+from baselines.policy import BasePolicy
 from lucontrol_env.model.state import IALPHA, IH, IQ, ITHETA, IV, STATE_OBS_SCALE
 from lucontrol_env.sim.observation import (
     DOT_TIME_S,
@@ -71,7 +72,7 @@ def flight_path_observation(observation: np.ndarray, altitude_time_s: float) -> 
     return out[0] if single else out
 
 
-class LuGammaPolicy:
+class LuGammaPolicy(BasePolicy):
     """Law III controlling pitch (as flight path) and speed; see the module docstring.
 
     Args:
@@ -90,16 +91,11 @@ class LuGammaPolicy:
         self.law = LuControllerIII(**kwargs)
         self.last_extras: dict[str, np.ndarray] = {}
 
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        """SB3-style prediction for one observation (40,) or a batch (N, 40)."""
-        obs = flight_path_observation(observation, self.altitude_time_s)
-        return self.law.predict(obs, state, episode_start, deterministic)
+    def _predict_batch(self, obs: np.ndarray, episode_start: np.ndarray) -> np.ndarray:
+        """Law III's actions on the observations with the flight-path pitch reference (float32,
+        as the env would report them)."""
+        rewritten = flight_path_observation(obs, self.altitude_time_s)
+        return self.law._predict_batch(rewritten.astype(np.float64), episode_start)
 
 
 def make_lu_gamma(env_id: str | None = None, env: Any = None, **kwargs: Any) -> LuGammaPolicy:

@@ -40,10 +40,11 @@ from typing import Any
 import numpy as np
 from scipy.optimize import lsq_linear
 
+from baselines.policy import BasePolicy
 from lucontrol_env.model.airframe import Airframe, load_airframe
 from lucontrol_env.model.state import IH, ITHETA, IV
 from lucontrol_env.sim.linearise import EPS_U, EPS_X, propagate_with_jacobians
-from lucontrol_env.sim.observation import as_observation_batch, decode_observation
+from lucontrol_env.sim.observation import decode_observation
 from lucontrol_env.tasks.references import Reference
 
 _DEG = np.pi / 180.0
@@ -52,7 +53,7 @@ MAX_PREDICTION_SUBSTEP_S = 0.1
 _TRACKED = (IH, IV, ITHETA)
 
 
-class NMPCPolicy:
+class NMPCPolicy(BasePolicy):
     """Receding-horizon NMPC with SB3's ``predict`` (see the module docstring).
 
     Args:
@@ -194,25 +195,15 @@ class NMPCPolicy:
         return u
 
     # ------------------------------------------------------------------ policy interface
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        """SB3-style prediction for one observation (40,) or a batch (N, 40)."""
-        obs, single = as_observation_batch(observation)
+    def _predict_batch(self, obs: np.ndarray, episode_start: np.ndarray) -> np.ndarray:
+        """One solve per row; a row that starts an episode drops its previous plan."""
         rows = decode_observation(obs)
         n_rows = obs.shape[0]
-        starts = np.zeros(n_rows, dtype=bool)
-        if episode_start is not None:
-            starts[:] = np.asarray(episode_start, dtype=bool).reshape(-1)
         action = np.empty((n_rows, 2), dtype=np.float32)
         times = np.empty(n_rows)
         for i in range(n_rows):
             t0 = time.perf_counter()
-            if starts[i]:
+            if episode_start[i]:
                 self._plans.pop(i, None)
             row = _Row(rows, i)
             t_s = float(rows.time_s[i])
@@ -228,7 +219,7 @@ class NMPCPolicy:
             times[i] = time.perf_counter() - t0
         self.step_times_s.extend(times.tolist())
         self.last_extras = {"nmpc_step_ms": times * 1e3}
-        return (action[0] if single else action), state
+        return action
 
     def __repr__(self) -> str:
         return (

@@ -14,12 +14,13 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from baselines.policy import BasePolicy
 from lucontrol_env.model.airframe import load_airframe
-from lucontrol_env.sim.observation import TIME_SCALE_S, as_observation_batch
+from lucontrol_env.sim.observation import TIME_SCALE_S
 from lucontrol_env.tasks.references import Reference
 
 
-class OpenLoopPolicy:
+class OpenLoopPolicy(BasePolicy):
     """Replay u*(t) of a reference.
 
     Args:
@@ -54,23 +55,15 @@ class OpenLoopPolicy:
         self._upper = np.asarray(upper, dtype=np.float64)
         self._control = np.asarray(reference.control, dtype=np.float64)
 
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        """The action of the stored u*(t) (zero-order hold) for each observation ((40,) or (N, 40))."""
-        obs, single = as_observation_batch(observation)
+    def _predict_batch(self, obs: np.ndarray, episode_start: np.ndarray) -> np.ndarray:
+        """The action of the stored u*(t) (zero-order hold) for each observation."""
         t = obs[:, 38] * TIME_SCALE_S
         # Zero-order hold, as the stored controls were applied: u*_k over [t_k, t_k+1). The small
         # offset absorbs the float32 rounding of the observed time (5e-6 s at 80 s).
         k = np.floor(t / self.reference.dt_s + 1e-3).astype(np.int64)
         u = self._control[np.clip(k, 0, self._control.shape[0] - 1)]
         a = 2.0 * (u - self._lower) / (self._upper - self._lower) - 1.0
-        action = np.clip(a, -1.0, 1.0).astype(np.float32)
-        return (action[0] if single else action), state
+        return np.clip(a, -1.0, 1.0).astype(np.float32)
 
 
 def make_open_loop(env_id: str, env: Any = None) -> OpenLoopPolicy:
