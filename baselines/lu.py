@@ -41,6 +41,7 @@ import numpy as np
 from baselines import lu_law
 from baselines.policy import BasePolicy
 from lucontrol_env.model.airframe import Airframe, load_airframe
+from lucontrol_env.sim.action import ActionMap
 from lucontrol_env.tasks.catalog import ENV_IDS
 from lucontrol_env.tasks.climb_data import load_climb_reference
 
@@ -167,8 +168,8 @@ class LuController(BasePolicy):
         self.saturation = saturation
         self.airframe = airframe or load_airframe()
         self._m = self.airframe.arrays
-        self._lower = np.ascontiguousarray(self.airframe.control_lower, dtype=np.float64)
-        self._upper = np.ascontiguousarray(self.airframe.control_upper, dtype=np.float64)
+        self.action_map = ActionMap.of(self.airframe)
+        self._lower, self._upper = self.action_map.lower, self.action_map.upper
         self.weights = weight_matrix(laws[law], self.controlled, weights, derivative_time_s)
         p = np.zeros(lu_law.N_PARAMS)
         p[lu_law.P_LAW] = laws[law]

@@ -188,7 +188,8 @@ def solve_increment(
     w: np.ndarray, lower: np.ndarray, upper: np.ndarray, saturation: int, reg_rel: float
 ) -> tuple[float, float, float, float]:
     """Control increment of the rows in ``w``: ``(du0, du1)`` applied (saturated) and the
-    unsaturated closed-form ``(du0, du1)``."""
+    unsaturated closed-form ``(du0, du1)``. The controls are scaled by their ranges (the action
+    map's limits ``lower``, ``upper``)."""
     r0, r1 = upper[0] - lower[0], upper[1] - lower[1]
     a00, a01, a11, c0, c1, ok = _normal_equations(w, r0, r1, reg_rel)
     u0, u1 = w[W_U, 0], w[W_U, 1]
@@ -375,6 +376,8 @@ def control_one(
         d0, d1, _, _ = solve_increment(w, lower, upper, sat, reg)
     for j in range(2):
         u = w[W_U, j] + (d0 if j == 0 else d1)
+        # ActionMap.to_action, compiled here: mapping outside the kernel would cost each
+        # single-observation call about as much again as the law itself.
         a = 2.0 * (u - lower[j]) / (upper[j] - lower[j]) - 1.0
         out_action[i, j] = min(max(a, -1.0), 1.0)
     out_delta[i] = delta

@@ -60,9 +60,12 @@ from lucontrol_env.model.airframe import (
 from lucontrol_env.model.atmosphere import density_slug_ft3, speed_of_sound_fps
 from lucontrol_env.model.dynamics import state_derivative_into
 from lucontrol_env.model.state import STATE_OBS_SCALE
+from lucontrol_env.sim.action import clip_and_map
 from lucontrol_env.sim.observation import DDOT_TIME_S2, DOT_TIME_S, ERROR_SCALE, OBS_DIM
 
-#: Rows of the per-evaluation work array (shape ``(N_WORK_ROWS, 9)``), each a small vector.
+#: Rows of the per-evaluation work array (shape ``(N_WORK_ROWS, 9)``), each a small vector. Row
+#: ``W_U`` holds the control now applied ``u_prev`` in columns 0:2 and the previous action it maps
+#: from, clipped into [-1, 1], in columns 2:4.
 W_X, W_E, W_SD, W_SDD, W_MASK, W_XDOT, W_U = 0, 1, 2, 3, 4, 5, 6
 W_E1, W_E1D, W_P, W_E2, W_R2, W_G0, W_G1, W_B0, W_B1 = 7, 8, 9, 10, 11, 12, 13, 14, 15
 W_R, W_M0, W_M1, W_Q = 16, 17, 18, 19
@@ -119,8 +122,8 @@ def prepare_terms(
     Args:
         m: Nominal model arrays.
         obs: One observation (40,), the layout of :mod:`lucontrol_env.sim.observation`.
-        lower: Lower control limits ``(stabilator_rad, throttle_deg)``.
-        upper: Upper control limits.
+        lower: Lower control limits ``(stabilator_rad, throttle_deg)``, ``ActionMap.lower``.
+        upper: Upper control limits, ``ActionMap.upper``.
         w: Work array ``(N_WORK_ROWS, 9)``.
 
     Returns:
@@ -134,9 +137,8 @@ def prepare_terms(
         w[W_SDD, i] = obs[18 + i] * sc / DDOT_TIME_S2
         w[W_E, i] = obs[24 + i] * _ERROR_SCALE[i]
         w[W_MASK, i] = obs[30 + i]
-    for j in range(2):
-        a = min(max(obs[36 + j], -1.0), 1.0)
-        w[W_U, j] = lower[j] + 0.5 * (a + 1.0) * (upper[j] - lower[j])
+    # u_prev through the env's action map (ActionMap.to_control, compiled).
+    clip_and_map(obs[36:38], lower, upper, w[W_U, :2], w[W_U, 2:4])
     for i in range(6):
         if not (np.isfinite(w[W_X, i]) and np.isfinite(w[W_E, i])):
             return False

@@ -43,6 +43,7 @@ from scipy.optimize import lsq_linear
 from baselines.policy import BasePolicy
 from lucontrol_env.model.airframe import Airframe, load_airframe
 from lucontrol_env.model.state import IH, ITHETA, IV
+from lucontrol_env.sim.action import ActionMap
 from lucontrol_env.sim.linearise import EPS_U, EPS_X, propagate_with_jacobians
 from lucontrol_env.sim.observation import decode_observation
 from lucontrol_env.tasks.references import Reference
@@ -105,8 +106,9 @@ class NMPCPolicy(BasePolicy):
         self.reference = reference
         self.airframe = airframe or load_airframe()
         self._m = self.airframe.arrays
-        self._lo = np.asarray(self.airframe.control_lower, dtype=np.float64)
-        self._hi = np.asarray(self.airframe.control_upper, dtype=np.float64)
+        self.action_map = ActionMap.of(self.airframe)
+        self._lo, self._hi = self.action_map.lower, self.action_map.upper
+        # Controls per unit of action (the slope of the action map): the solver's scaled controls.
         self._scale = 0.5 * (self._hi - self._lo)
         self._plans: dict[int, tuple[float, np.ndarray]] = {}
         self.step_times_s: list[float] = []
@@ -160,7 +162,7 @@ class NMPCPolicy(BasePolicy):
         b = np.empty((n, 6, 2))
         w_node = np.sqrt(self.horizon_s / self.horizon_s.sum())
         sel = np.array(_TRACKED)
-        u = np.clip(plan, self._lo, self._hi)
+        u = self.action_map.clip_control(plan)
         for _ in range(self.sqp_iterations):
             propagate_with_jacobians(
                 self._m, x0, u, self.horizon_s, self.substeps, EPS_X, EPS_U, states, a, b
@@ -191,7 +193,7 @@ class NMPCPolicy(BasePolicy):
             hi_v = ((self._hi - u) / self._scale).ravel()
             hi_v = np.maximum(hi_v, lo_v + 1e-12)
             sol = lsq_linear(jac, -res, bounds=(lo_v, hi_v), method="bvls")
-            u = np.clip(u + sol.x.reshape(n, 2) * self._scale, self._lo, self._hi)
+            u = self.action_map.clip_control(u + sol.x.reshape(n, 2) * self._scale)
         return u
 
     # ------------------------------------------------------------------ policy interface
@@ -208,14 +210,13 @@ class NMPCPolicy(BasePolicy):
             row = _Row(rows, i)
             t_s = float(rows.time_s[i])
             prev_action = rows.previous_action[i]
-            u_now = self._lo + 0.5 * (prev_action + 1.0) * (self._hi - self._lo)
+            u_now = self.action_map.to_control(prev_action)
             x0 = rows.state[i].copy()
             target = self._preview(row, t_s)
             mask = rows.mask[i][list(_TRACKED)]
             plan = self.solve(x0, u_now, target, self._shifted_plan(i, t_s, u_now), mask)
             self._plans[i] = (t_s, plan)
-            a = 2.0 * (plan[0] - self._lo) / (self._hi - self._lo) - 1.0
-            action[i] = np.clip(a, -1.0, 1.0)
+            action[i] = np.clip(self.action_map.to_action(plan[0]), -1.0, 1.0)
             times[i] = time.perf_counter() - t0
         self.step_times_s.extend(times.tolist())
         self.last_extras = {"nmpc_step_ms": times * 1e3}

@@ -16,6 +16,7 @@ import numpy as np
 
 from baselines.policy import BasePolicy
 from lucontrol_env.model.airframe import load_airframe
+from lucontrol_env.sim.action import ActionMap
 from lucontrol_env.sim.observation import TIME_SCALE_S
 from lucontrol_env.tasks.references import Reference
 
@@ -27,7 +28,8 @@ class OpenLoopPolicy(BasePolicy):
         reference: The reference whose ``control`` is replayed.
         control_dt_s: The env's control interval (s); the command for ``[t, t + dt]`` is
             ``u*(t + dt / 2)``.
-        lower: Lower control limits ``(stabilator_rad, throttle_deg)`` of the action map.
+        lower: Lower control limits ``(stabilator_rad, throttle_deg)`` of the action map
+            (default: those of the shipped airframe, ``ActionMap.of(load_airframe())``).
         upper: Upper control limits.
 
     Raises:
@@ -49,10 +51,12 @@ class OpenLoopPolicy(BasePolicy):
         self.reference = reference
         self.control_dt_s = float(control_dt_s)
         if lower is None or upper is None:
-            airframe = load_airframe()
-            lower, upper = airframe.control_lower, airframe.control_upper
-        self._lower = np.asarray(lower, dtype=np.float64)
-        self._upper = np.asarray(upper, dtype=np.float64)
+            self.action_map = ActionMap.of(load_airframe())
+        else:
+            self.action_map = ActionMap(
+                np.ascontiguousarray(lower, dtype=np.float64),
+                np.ascontiguousarray(upper, dtype=np.float64),
+            )
         self._control = np.asarray(reference.control, dtype=np.float64)
 
     def _predict_batch(self, obs: np.ndarray, episode_start: np.ndarray) -> np.ndarray:
@@ -62,8 +66,7 @@ class OpenLoopPolicy(BasePolicy):
         # offset absorbs the float32 rounding of the observed time (5e-6 s at 80 s).
         k = np.floor(t / self.reference.dt_s + 1e-3).astype(np.int64)
         u = self._control[np.clip(k, 0, self._control.shape[0] - 1)]
-        a = 2.0 * (u - self._lower) / (self._upper - self._lower) - 1.0
-        return np.clip(a, -1.0, 1.0).astype(np.float32)
+        return np.clip(self.action_map.to_action(u), -1.0, 1.0).astype(np.float32)
 
 
 def make_open_loop(env_id: str, env: Any = None) -> OpenLoopPolicy:
@@ -81,4 +84,5 @@ def make_open_loop(env_id: str, env: Any = None) -> OpenLoopPolicy:
         airframe = getattr(base, "airframe", None) or load_airframe()
     if not isinstance(reference, Reference):
         raise ValueError(f"the env {env_id!r} exposes no reference trajectory to replay")
-    return OpenLoopPolicy(reference, dt, airframe.control_lower, airframe.control_upper)
+    action_map = ActionMap.of(airframe)
+    return OpenLoopPolicy(reference, dt, action_map.lower, action_map.upper)
