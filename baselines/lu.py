@@ -41,7 +41,9 @@ import numpy as np
 from baselines import lu_law
 from baselines.policy import BasePolicy
 from lucontrol_env.model.airframe import Airframe, load_airframe
+from lucontrol_env.model.state import N_STATE
 from lucontrol_env.sim.action import ActionMap
+from lucontrol_env.sim.observation import OBS_SLICES
 from lucontrol_env.tasks.catalog import ENV_IDS
 from lucontrol_env.tasks.climb_data import load_climb_reference
 
@@ -300,7 +302,7 @@ def sample_observations(env: Any, n: int, seed: int = 0, steps: int = 200) -> np
     base = np.asarray(rows, dtype=np.float32)
     rng = np.random.default_rng(seed)
     out = base[rng.integers(0, base.shape[0], size=n)].copy()
-    out[:, :6] *= 1.0 + 1e-3 * rng.standard_normal((n, 6)).astype(np.float32)
+    out[:, OBS_SLICES["state"]] *= 1.0 + 1e-3 * rng.standard_normal((n, N_STATE)).astype(np.float32)
     return out
 
 

@@ -73,6 +73,7 @@ from baselines.lu_model import (
     prepare_terms,
 )
 from lucontrol_env.model.airframe import ModelArrays
+from lucontrol_env.sim.observation import OBS_TIME, TIME_SCALE_S
 
 LAW_I, LAW_II, LAW_III = 0, 1, 2
 SAT_CLIP, SAT_QP = 0, 1
@@ -363,7 +364,7 @@ def control_one(
                 params[P_XTOL],
                 params[P_TIE],
             )
-            t_now = obs[38] * 100.0
+            t_now = obs[OBS_TIME] * TIME_SCALE_S
             tau = params[P_TAU]
             if tau > 0.0 and not start and t_now > time_prev[i]:
                 alpha = 1.0 - np.exp(-(t_now - time_prev[i]) / tau)

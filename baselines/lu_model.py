@@ -61,7 +61,17 @@ from lucontrol_env.model.atmosphere import density_slug_ft3, speed_of_sound_fps
 from lucontrol_env.model.dynamics import state_derivative_into
 from lucontrol_env.model.state import STATE_OBS_SCALE
 from lucontrol_env.sim.action import clip_and_map
-from lucontrol_env.sim.observation import DDOT_TIME_S2, DOT_TIME_S, ERROR_SCALE, OBS_DIM
+from lucontrol_env.sim.observation import (
+    DDOT_TIME_S2,
+    DOT_TIME_S,
+    ERROR_SCALE,
+    OBS_ERROR,
+    OBS_MASK,
+    OBS_PREVIOUS_ACTION,
+    OBS_REFERENCE_DDOT,
+    OBS_REFERENCE_DOT,
+    OBS_STATE,
+)
 
 #: Rows of the per-evaluation work array (shape ``(N_WORK_ROWS, 9)``), each a small vector. Row
 #: ``W_U`` holds the control now applied ``u_prev`` in columns 0:2 and the previous action it maps
@@ -75,7 +85,6 @@ _STATE_SCALE = np.ascontiguousarray(STATE_OBS_SCALE, dtype=np.float64)
 _ERROR_SCALE = np.ascontiguousarray(ERROR_SCALE, dtype=np.float64)
 _NOMINAL_SCALE = np.ones(3)
 _MIN_SPEED_FPS = 1.0
-assert OBS_DIM == 40
 
 
 def new_work() -> np.ndarray:
@@ -132,13 +141,14 @@ def prepare_terms(
     """
     for i in range(6):
         sc = _STATE_SCALE[i]
-        w[W_X, i] = obs[i] * sc
-        w[W_SD, i] = obs[12 + i] * sc / DOT_TIME_S
-        w[W_SDD, i] = obs[18 + i] * sc / DDOT_TIME_S2
-        w[W_E, i] = obs[24 + i] * _ERROR_SCALE[i]
-        w[W_MASK, i] = obs[30 + i]
+        w[W_X, i] = obs[OBS_STATE + i] * sc
+        w[W_SD, i] = obs[OBS_REFERENCE_DOT + i] * sc / DOT_TIME_S
+        w[W_SDD, i] = obs[OBS_REFERENCE_DDOT + i] * sc / DDOT_TIME_S2
+        w[W_E, i] = obs[OBS_ERROR + i] * _ERROR_SCALE[i]
+        w[W_MASK, i] = obs[OBS_MASK + i]
     # u_prev through the env's action map (ActionMap.to_control, compiled).
-    clip_and_map(obs[36:38], lower, upper, w[W_U, :2], w[W_U, 2:4])
+    prev = obs[OBS_PREVIOUS_ACTION : OBS_PREVIOUS_ACTION + 2]
+    clip_and_map(prev, lower, upper, w[W_U, :2], w[W_U, 2:4])
     for i in range(6):
         if not (np.isfinite(w[W_X, i]) and np.isfinite(w[W_E, i])):
             return False

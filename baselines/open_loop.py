@@ -17,7 +17,7 @@ import numpy as np
 from baselines.policy import BasePolicy
 from lucontrol_env.model.airframe import load_airframe
 from lucontrol_env.sim.action import ActionMap
-from lucontrol_env.sim.observation import TIME_SCALE_S
+from lucontrol_env.sim.observation import OBS_TIME, TIME_SCALE_S
 from lucontrol_env.tasks.references import Reference
 
 
@@ -61,7 +61,7 @@ class OpenLoopPolicy(BasePolicy):
 
     def _predict_batch(self, obs: np.ndarray, episode_start: np.ndarray) -> np.ndarray:
         """The action of the stored u*(t) (zero-order hold) for each observation."""
-        t = obs[:, 38] * TIME_SCALE_S
+        t = obs[:, OBS_TIME] * TIME_SCALE_S
         # Zero-order hold, as the stored controls were applied: u*_k over [t_k, t_k+1). The small
         # offset absorbs the float32 rounding of the observed time (5e-6 s at 80 s).
         k = np.floor(t / self.reference.dt_s + 1e-3).astype(np.int64)

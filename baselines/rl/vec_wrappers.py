@@ -21,8 +21,9 @@ from baselines.rl.wrappers import (
     tracking_reward,
 )
 from lucontrol_env.sim.kernel import TERMINAL_PENALTY, W_SMOOTH
+from lucontrol_env.sim.observation import OBS_SLICES
 
-_PREV = slice(36, 38)
+_PREV = OBS_SLICES["previous_action"]
 
 
 class VecIncrementalAction(VecEnvWrapper):

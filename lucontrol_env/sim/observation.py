@@ -39,6 +39,16 @@ OBS_SLICES = {
     "time": slice(38, 39),
     "progress": slice(39, 40),
 }
+#: First entry of each block of ``OBS_SLICES``, for compiled code that reads entries one by one.
+OBS_STATE = OBS_SLICES["state"].start
+OBS_REFERENCE = OBS_SLICES["reference"].start
+OBS_REFERENCE_DOT = OBS_SLICES["reference_dot"].start
+OBS_REFERENCE_DDOT = OBS_SLICES["reference_ddot"].start
+OBS_ERROR = OBS_SLICES["error"].start
+OBS_MASK = OBS_SLICES["mask"].start
+OBS_PREVIOUS_ACTION = OBS_SLICES["previous_action"].start
+OBS_TIME = OBS_SLICES["time"].start
+OBS_PROGRESS = OBS_SLICES["progress"].start
 DOT_TIME_S = 10.0
 DDOT_TIME_S2 = 100.0
 TIME_SCALE_S = 100.0
