@@ -44,7 +44,13 @@ from lucontrol_env.model.airframe import Airframe, load_airframe
 from lucontrol_env.model.state import N_STATE
 from lucontrol_env.sim.action import ActionMap
 from lucontrol_env.sim.observation import OBS_SLICES
-from lucontrol_env.tasks.catalog import ENV_IDS
+from lucontrol_env.tasks.catalog import (
+    CLIMB_CONTROLLED,
+    CLIMB_ID,
+    ENV_IDS,
+    challenge_env_id,
+    task_spec,
+)
 from lucontrol_env.tasks.climb_data import load_climb_reference
 
 _DEG = np.pi / 180.0
@@ -59,15 +65,17 @@ TYPICAL_SCALES: dict[str, float] = {
 }
 _X1_NAMES = ("theta", "h", "d")
 _X2_NAMES = ("V", "alpha", "q")
-CLIMB_CONTROLLED = ("h", "theta")
-POINT_TO_POINT_CONTROLLED = ("h", "V", "theta")
 
 
 def default_controlled(env_id: str | None) -> tuple[str, ...]:
-    """The paper's controlled variables for an env: h, V, theta on the Eq. 37 tasks, else h, theta."""
-    if env_id and ("Challenge" in env_id or "PointToPoint" in env_id):
-        return POINT_TO_POINT_CONTROLLED
-    return CLIMB_CONTROLLED
+    """The paper's controlled variables for an env (its task's ``controlled`` in the catalog: h, V,
+    theta on the Eq. 37 tasks, h, theta on the climb); the climb's for an unknown id or ``None``."""
+    if env_id is None:
+        return CLIMB_CONTROLLED
+    try:
+        return task_spec(env_id).controlled
+    except ValueError:
+        return CLIMB_CONTROLLED
 
 
 def weight_matrix(
@@ -323,9 +331,9 @@ def benchmark_control_rate(
     if env_id is None:
         try:
             load_climb_reference()
-            env_id = "LuClimb-v0"
+            env_id = CLIMB_ID
         except Exception:
-            env_id = "LuChallenge1-v0"
+            env_id = challenge_env_id(1)
     if env_id not in ENV_IDS:
         raise ValueError(f"unknown env {env_id!r}; allowed: {', '.join(ENV_IDS)}")
     env = gym.make(env_id)

@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from lucontrol_env.tasks.catalog import challenge_env_id
+
 ALGOS: tuple[str, ...] = ("ppo", "sac", "td3")
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
 #: Control interval used for learning (s). At 0.1 s an episode of the minimum-time climb is a few
@@ -33,7 +35,7 @@ class TrainConfig:
     algo: str = "ppo"
     """Algorithm: ``ppo``, ``sac`` or ``td3`` (Stable-Baselines3)."""
 
-    env_id: str = "LuChallenge1-v0"
+    env_id: str = challenge_env_id(1)
     """Gymnasium id to train on. Several ids separated by commas train one policy on a mixture
     (environment copies assigned round-robin), e.g. the three Challenge tasks."""
 
