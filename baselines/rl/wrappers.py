@@ -1,4 +1,9 @@
-"""Gymnasium wrappers of the training stack (also named by ``env_wrapper`` in the Zoo YAML files)."""
+"""Gymnasium wrappers of the training stack (also named by ``env_wrapper`` in the Zoo YAML files).
+
+:class:`IncrementalAction` (and :func:`incremental_to_env_action`, ``INCREMENT_GAIN``) is
+:mod:`lucontrol_env.envs.wrappers`'s, re-exported here under the name the hyperparameter files and
+the shipped agents' metadata give it, ``baselines.rl.wrappers.IncrementalAction``.
+"""
 
 from __future__ import annotations
 
@@ -7,57 +12,24 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from lucontrol_env.envs.wrappers import INCREMENT_GAIN, IncrementalAction, incremental_to_env_action
+from lucontrol_env.model.state import IH, ITHETA, IV
 from lucontrol_env.sim.observation import decode_observation
 
-#: Largest change of the env action per step under :class:`IncrementalAction` (full-scale units).
-INCREMENT_GAIN = 0.2
-_PREV = slice(36, 38)
+__all__ = [
+    "INCREMENT_GAIN",
+    "METRIC_KEYS",
+    "EpisodeMetricsInfo",
+    "IncrementalAction",
+    "TrainingReward",
+    "TrainingRewardWide",
+    "episode_metric_means",
+    "incremental_to_env_action",
+    "tracking_reward",
+]
 
 #: Episode metrics copied to the top level of ``info`` at episode end (Monitor ``info_keywords``).
 METRIC_KEYS: tuple[str, ...] = ("E_bar_ft", "E_max_ft", "crashed", "departed")
-
-
-def incremental_to_env_action(
-    observation: np.ndarray, action: np.ndarray, gain: float = INCREMENT_GAIN
-) -> np.ndarray:
-    """The env action of an incremental action: ``a_env = clip(a_prev + gain * clip(a, -1, 1),
-    -1, 1)``, with ``a_prev`` the previous env action read from the observation (entries 36:38).
-    Works on single observations (40,) and batches (N, 40)."""
-    obs = np.asarray(observation, dtype=np.float32)
-    a = np.clip(np.asarray(action, dtype=np.float32), -1.0, 1.0)
-    prev = obs[..., _PREV]
-    return np.clip(prev + np.float32(gain) * a.reshape(prev.shape), -1.0, 1.0).astype(np.float32)
-
-
-class IncrementalAction(gym.Wrapper):
-    """The agent moves the controls instead of setting them: its action in [-1, 1]^2 is a change of
-    the env action (:func:`incremental_to_env_action`, at most ``INCREMENT_GAIN`` = 0.2 of full
-    scale per step: 4 deg of stabilator and 11.5 deg of throttle per 0.1 s step).
-
-    Every episode starts at the reference's initial (trim) control, so the zero action holds trim
-    and exploration starts from a flyable aircraft, where an absolute action of zero would command
-    mid-range throttle (77.5 deg) and accelerate the aircraft away from every reference. A policy
-    trained so needs the same map at inference; :mod:`baselines.sb3_loading` applies it when the
-    model's metadata records ``action_transform``.
-    """
-
-    def __init__(self, env: gym.Env, gain: float = INCREMENT_GAIN) -> None:
-        super().__init__(env)
-        self.gain = float(gain)
-        self._obs: np.ndarray | None = None
-
-    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
-        obs, info = self.env.reset(**kwargs)
-        self._obs = obs
-        return obs, info
-
-    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
-        if self._obs is None:
-            raise RuntimeError("call reset() before step()")
-        env_action = incremental_to_env_action(self._obs, action, self.gain)
-        obs, reward, terminated, truncated, info = self.env.step(env_action)
-        self._obs = obs
-        return obs, reward, terminated, truncated, info
 
 
 class TrainingReward(gym.Wrapper):
@@ -80,11 +52,11 @@ class TrainingReward(gym.Wrapper):
 
     #: (state index, weight, scale in internal units) of each ``w exp(-|e| / scale)`` term.
     TERMS: tuple[tuple[int, float, float], ...] = (
-        (4, 0.3, 25.0),  # h, ft
-        (4, 0.2, 250.0),
-        (2, 0.15, 2.0 * np.pi / 180.0),  # theta, rad
-        (0, 0.2, 10.0),  # V, ft/s
-        (0, 0.15, 100.0),
+        (IH, 0.3, 25.0),  # h, ft
+        (IH, 0.2, 250.0),
+        (ITHETA, 0.15, 2.0 * np.pi / 180.0),  # theta, rad
+        (IV, 0.2, 10.0),  # V, ft/s
+        (IV, 0.15, 100.0),
     )
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
@@ -110,12 +82,12 @@ class TrainingRewardWide(TrainingReward):
     """
 
     TERMS = (
-        (4, 0.25, 25.0),
-        (4, 0.15, 250.0),
-        (4, 0.15, 2500.0),
-        (2, 0.15, 2.0 * np.pi / 180.0),
-        (0, 0.15, 10.0),
-        (0, 0.15, 100.0),
+        (IH, 0.25, 25.0),
+        (IH, 0.15, 250.0),
+        (IH, 0.15, 2500.0),
+        (ITHETA, 0.15, 2.0 * np.pi / 180.0),
+        (IV, 0.15, 10.0),
+        (IV, 0.15, 100.0),
     )
 
 
