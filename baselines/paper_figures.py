@@ -8,8 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from baselines.plotting import _pyplot
 from lucontrol_env.envs.rollout import FlightRecord
+from lucontrol_env.figures import pyplot
 from lucontrol_env.io import atomic_write_bytes
 from lucontrol_env.model.atmosphere import speed_of_sound_fps
 from lucontrol_env.model.state import IH, IV
@@ -32,7 +32,7 @@ def plot_point_to_point(
 ) -> Path:
     """Altitude (Figs. 8, 10) and Mach (Figs. 9, 11) with their references and the Challenge error
     bands, and the stabilator (Fig. 12), for one or more flights. Written atomically as PNG."""
-    plt = _pyplot()
+    plt = pyplot()
 
     fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
     for r, lab in zip(records, labels, strict=True):

@@ -9,21 +9,15 @@ from pathlib import Path
 import numpy as np
 
 from lucontrol_env.envs.rollout import FlightRecord
+from lucontrol_env.figures import pyplot
 from lucontrol_env.io import atomic_write_bytes
 from lucontrol_env.model.state import IH
 
 _DEG = 180.0 / np.pi
 
 
-def _pyplot():
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError as exc:
-        raise ImportError("plots need matplotlib: pip install 'lucontrol[dev]'") from exc
-    return plt
+#: The former private name of :func:`lucontrol_env.figures.pyplot`, still imported by callers.
+_pyplot = pyplot
 
 
 def plot_flights(
@@ -47,7 +41,7 @@ def plot_flights(
             lines on the control panels.
         scenario: The flight's perturbation / wind / aero scale, written under the title.
     """
-    plt = _pyplot()
+    plt = pyplot()
 
     # A constant Delta (controllers I and III) says nothing a panel would show.
     has_delta = any("delta_s" in r.extras and np.ptp(r.extras["delta_s"]) > 1e-9 for r in records)

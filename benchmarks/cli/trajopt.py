@@ -115,7 +115,7 @@ def energy_state_check(reference: Any, airframe: Any, throttle_deg: float) -> di
 
 def plot_climb(reference: Any, path: str) -> None:
     """Altitude against Mach, and the control histories."""
-    from baselines.plotting import _pyplot
+    from lucontrol_env.figures import pyplot as _pyplot
     from lucontrol_env.io import atomic_write_bytes
     from lucontrol_env.model.atmosphere import speed_of_sound_fps
     from lucontrol_env.model.state import IH, IV

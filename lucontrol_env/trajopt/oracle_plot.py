@@ -15,7 +15,7 @@ def plot_oracle(
     solution: OracleSolution, replay: dict[str, Any], path: str, title: str = ""
 ) -> None:
     """Write a PNG: altitude error (optimiser, replay), Mach error, stabilator and throttle."""
-    from baselines.plotting import _pyplot
+    from lucontrol_env.figures import pyplot as _pyplot
     from lucontrol_env.io import atomic_write_bytes
 
     plt = _pyplot()
