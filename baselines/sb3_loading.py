@@ -100,10 +100,12 @@ class SB3Policy:
                 f"{path}: unknown action_transform {transform!r} in its metadata; allowed: "
                 'null or {"kind": "incremental", "gain": g}'
             )
-        gain = transform.get("gain") if transform else None
-        if transform and (isinstance(gain, bool) or not isinstance(gain, (int, float))):
-            raise ValueError(f"{path}: action_transform gain must be a number; got {gain!r}")
-        self.increment_gain: float | None = float(gain) if transform else None
+        self.increment_gain: float | None = None
+        if transform:
+            gain = transform.get("gain")
+            if isinstance(gain, bool) or not isinstance(gain, (int, float)):
+                raise ValueError(f"{path}: action_transform gain must be a number; got {gain!r}")
+            self.increment_gain = float(gain)
 
     def predict(
         self,

@@ -35,7 +35,7 @@ import time
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 
@@ -60,6 +60,9 @@ from baselines.rl.zoo import ZooEntry, import_object, read_entry, split_entry
 from lucontrol_env.envs.sb3_vec import make_sb3_vec_env
 from lucontrol_env.io import atomic_write_bytes, atomic_write_text, to_jsonable
 
+if TYPE_CHECKING:
+    from stable_baselines3.common.base_class import BaseAlgorithm
+
 MODEL_FILE = "model.zip"
 VECNORM_SUFFIX = "_vecnormalize.pkl"
 
@@ -83,11 +86,12 @@ class TrainResult:
     metadata: dict[str, Any]
 
 
-def algo_class(algo: str) -> type:
+def algo_class(algo: str) -> type[BaseAlgorithm]:
     """The SB3 class of ``ppo``, ``sac`` or ``td3``."""
     from stable_baselines3 import PPO, SAC, TD3
 
-    return {"ppo": PPO, "sac": SAC, "td3": TD3}[algo]
+    classes: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3}
+    return classes[algo]
 
 
 def load_entry(cfg: TrainConfig) -> ZooEntry:
@@ -143,11 +147,12 @@ def _native_vec_env(env_ids: list[str], entry: ZooEntry, n_envs: int, seed: int)
         short = name.rsplit(".", 1)[-1]
         if short not in VEC_EQUIVALENTS:
             return None
-        if VEC_EQUIVALENTS[short] is not None:
-            wrappers.append(VEC_EQUIVALENTS[short])
-    from stable_baselines3.common.vec_env import VecMonitor
+        batched = VEC_EQUIVALENTS[short]
+        if batched is not None:
+            wrappers.append(batched)
+    from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 
-    venv = make_sb3_vec_env(
+    venv: VecEnv = make_sb3_vec_env(
         env_ids[0], n_envs, seed=seed, monitor=False, n_threads=1, **entry.env_kwargs
     )
     for wrapper in wrappers:

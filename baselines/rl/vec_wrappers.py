@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnvWrapper
+from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs
 
 from baselines.rl.wrappers import (
     INCREMENT_GAIN,
@@ -26,6 +27,11 @@ from lucontrol_env.sim.observation import OBS_SLICES
 _PREV = OBS_SLICES["previous_action"]
 
 
+def _array(obs: VecEnvObs) -> np.ndarray:
+    """The observations of a LuControl VecEnv (one array; no dict or tuple spaces)."""
+    return np.asarray(obs)
+
+
 class VecIncrementalAction(VecEnvWrapper):
     """:class:`baselines.rl.wrappers.IncrementalAction` for a VecEnv: the agent's actions change
     the previous env actions read from the last observations (of the new episode after a reset)."""
@@ -36,8 +42,9 @@ class VecIncrementalAction(VecEnvWrapper):
         self._obs: np.ndarray | None = None
 
     def reset(self) -> np.ndarray:
-        self._obs = self.venv.reset()
-        return self._obs
+        obs = _array(self.venv.reset())
+        self._obs = obs
+        return obs
 
     def step_async(self, actions: np.ndarray) -> None:
         if self._obs is None:
@@ -46,7 +53,7 @@ class VecIncrementalAction(VecEnvWrapper):
 
     def step_wait(self) -> Any:
         obs, rewards, dones, infos = self.venv.step_wait()
-        self._obs = obs
+        self._obs = _array(obs)
         return obs, rewards, dones, infos
 
 
@@ -63,8 +70,9 @@ class VecTrainingReward(VecEnvWrapper):
         self._obs: np.ndarray | None = None
 
     def reset(self) -> np.ndarray:
-        self._obs = self.venv.reset()
-        return self._obs
+        obs = _array(self.venv.reset())
+        self._obs = obs
+        return obs
 
     def step_wait(self) -> Any:
         obs, rewards, dones, infos = self.venv.step_wait()
@@ -78,9 +86,9 @@ class VecTrainingReward(VecEnvWrapper):
         d = after[:, _PREV] - before[:, _PREV]
         smooth = -W_SMOOTH * 0.5 * (d * d).sum(axis=1)
         shaped = tracking_reward(after, self.TERMS) + smooth + terminal
-        for i, info in enumerate(infos):
-            info["env_reward"] = float(rewards[i])
-        self._obs = obs
+        for info, reward in zip(infos, rewards, strict=True):
+            info["env_reward"] = float(reward)
+        self._obs = _array(obs)
         return obs, shaped.astype(np.float32), dones, infos
 
 
@@ -92,7 +100,7 @@ class VecTrainingRewardWide(VecTrainingReward):
 
 #: Per-env wrapper (class name) -> its batched version (``None``: nothing to do on the vector env,
 #: whose infos carry ``episode_metrics`` already).
-VEC_EQUIVALENTS = {
+VEC_EQUIVALENTS: dict[str, type[VecEnvWrapper] | None] = {
     "IncrementalAction": VecIncrementalAction,
     "TrainingReward": VecTrainingReward,
     "TrainingRewardWide": VecTrainingRewardWide,

@@ -7,7 +7,7 @@ the shipped agents' metadata give it, ``baselines.rl.wrappers.IncrementalAction`
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
@@ -106,7 +106,7 @@ class EpisodeMetricsInfo(gym.Wrapper):
     records them (``info_keywords``) in ``monitor.csv``. Observations, actions and rewards pass
     through unchanged."""
 
-    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
         metrics = info.get("episode_metrics")
         if metrics is not None:
