@@ -55,7 +55,13 @@ from baselines.rl.metadata import (
     train_command,
 )
 from baselines.rl.vec_wrappers import VEC_EQUIVALENTS
-from baselines.rl.wrappers import INCREMENT_GAIN
+from baselines.rl.wrappers import (
+    INCREMENT_GAIN,
+    EpisodeMetricsInfo,
+    IncrementalAction,
+    TrainingReward,
+    TrainingRewardWide,
+)
 from baselines.rl.zoo import ZooEntry, import_object, read_entry, split_entry
 from lucontrol_env.envs.sb3_vec import make_sb3_vec_env
 from lucontrol_env.io import atomic_write_bytes, atomic_write_text, to_jsonable
@@ -65,6 +71,23 @@ if TYPE_CHECKING:
 
 MODEL_FILE = "model.zip"
 VECNORM_SUFFIX = "_vecnormalize.pkl"
+
+#: The project's wrappers and callbacks under the dotted names the hyperparameter files give them.
+PROJECT_OBJECTS: dict[str, Any] = {
+    "baselines.rl.wrappers.IncrementalAction": IncrementalAction,
+    "baselines.rl.wrappers.TrainingReward": TrainingReward,
+    "baselines.rl.wrappers.TrainingRewardWide": TrainingRewardWide,
+    "baselines.rl.wrappers.EpisodeMetricsInfo": EpisodeMetricsInfo,
+    "baselines.rl.callbacks.EpisodeMetricsCallback": EpisodeMetricsCallback,
+    "baselines.rl.callbacks.AtomicCheckpointCallback": AtomicCheckpointCallback,
+}
+
+
+def resolve_object(dotted: str) -> Any:
+    """A wrapper or callback named in a hyperparameter file: the project's own from
+    :data:`PROJECT_OBJECTS`, any other (the user's) imported by name."""
+    found = PROJECT_OBJECTS.get(dotted)
+    return found if found is not None else import_object(dotted)
 
 
 @dataclass
@@ -128,7 +151,7 @@ def _make_env(env_id: str, entry: ZooEntry, monitor_file: str | None) -> Any:
 
     env = gym.make(env_id, **entry.env_kwargs)
     for wrapper in entry.env_wrappers:
-        env = import_object(wrapper)(env)
+        env = resolve_object(wrapper)(env)
     return Monitor(env, filename=monitor_file, **entry.monitor_kwargs)
 
 
@@ -263,7 +286,7 @@ def _callbacks(cfg: TrainConfig, entry: ZooEntry, run_dir: Path, n_envs: int, wa
     for name in entry.callbacks:
         if name.endswith("EpisodeMetricsCallback"):
             continue
-        callbacks.append(import_object(name)())
+        callbacks.append(resolve_object(name)())
     if cfg.eval_freq > 0:
         n_eval = len(cfg.env_ids)
         # The same stack as training, so EvalCallback can copy the VecNormalize statistics.

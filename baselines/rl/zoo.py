@@ -173,7 +173,11 @@ def split_entry(entry: dict[str, Any], n_actions: int = 2) -> ZooEntry:
 
 
 def import_object(dotted: str) -> Any:
-    """``package.module.Name`` -> the object."""
+    """``package.module.Name`` -> the object.
+
+    For the names a user writes in a hyperparameter file (their own wrapper or callback classes,
+    as in rl_zoo3): the module is the user's, so it is imported by name.
+    """
     module_name, _, attr = dotted.rpartition(".")
     if not module_name:
         raise ValueError(f"expected a dotted name like package.module.Class; got {dotted!r}")
