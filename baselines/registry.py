@@ -48,18 +48,18 @@ def _pretrained(name: str) -> PolicyFactory:
     return build
 
 
-def _policy_table() -> dict[str, PolicyFactory]:
-    table: dict[str, PolicyFactory] = {"trim-hold": _trim_hold, "random": _random}
-    table.update({name: _controller(name) for name in CONTROLLERS})
-    table["lu3-gamma"] = make_lu_gamma
-    table["open-loop"] = make_open_loop
-    table["nmpc"] = make_nmpc
-    table.update({name: _pretrained(name) for name in pretrained_names(include_aliases=True)})
-    return table
-
-
 #: name -> factory(env_id, env) -> policy: every registered policy, read-only.
-POLICIES: Mapping[str, PolicyFactory] = MappingProxyType(_policy_table())
+POLICIES: Mapping[str, PolicyFactory] = MappingProxyType(
+    {
+        "trim-hold": _trim_hold,
+        "random": _random,
+        **{name: _controller(name) for name in CONTROLLERS},
+        "lu3-gamma": make_lu_gamma,
+        "open-loop": make_open_loop,
+        "nmpc": make_nmpc,
+        **{name: _pretrained(name) for name in pretrained_names(include_aliases=True)},
+    }
+)
 
 
 def policy_names() -> list[str]:
@@ -91,7 +91,8 @@ def make_policy(spec: str, env_id: str, env: Any = None) -> Any:
         if not module_name or not attr:
             raise ValueError(f"policy spec {spec!r} must look like module:object")
         try:
-            # The user's own module, named by the spec: the one import by name in baselines.
+            # The user's own module, named by the spec, imported by name (the project's policy
+            # modules are imported above).
             module = importlib.import_module(module_name)
         except Exception as exc:  # noqa: BLE001 - any failure while importing user code
             raise ValueError(
