@@ -35,12 +35,23 @@ import time
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 from baselines import lu_law
-from baselines.registry import POLICIES
+from baselines.policy import BasePolicy
 from lucontrol_env.model.airframe import Airframe, load_airframe
-from lucontrol_env.sim.observation import OBS_DIM
+from lucontrol_env.model.state import N_STATE
+from lucontrol_env.sim.action import ActionMap
+from lucontrol_env.sim.observation import OBS_SLICES
+from lucontrol_env.tasks.catalog import (
+    CLIMB_CONTROLLED,
+    CLIMB_ID,
+    ENV_IDS,
+    challenge_env_id,
+    task_spec,
+)
+from lucontrol_env.tasks.climb_data import load_climb_reference
 
 _DEG = np.pi / 180.0
 #: Typical scale of each variable's error (internal units) that normalises its weight.
@@ -54,15 +65,17 @@ TYPICAL_SCALES: dict[str, float] = {
 }
 _X1_NAMES = ("theta", "h", "d")
 _X2_NAMES = ("V", "alpha", "q")
-CLIMB_CONTROLLED = ("h", "theta")
-POINT_TO_POINT_CONTROLLED = ("h", "V", "theta")
 
 
 def default_controlled(env_id: str | None) -> tuple[str, ...]:
-    """The paper's controlled variables for an env: h, V, theta on the Eq. 37 tasks, else h, theta."""
-    if env_id and ("Challenge" in env_id or "PointToPoint" in env_id):
-        return POINT_TO_POINT_CONTROLLED
-    return CLIMB_CONTROLLED
+    """The paper's controlled variables for an env (its task's ``controlled`` in the catalog: h, V,
+    theta on the Eq. 37 tasks, h, theta on the climb); the climb's for an unknown id or ``None``."""
+    if env_id is None:
+        return CLIMB_CONTROLLED
+    try:
+        return task_spec(env_id).controlled
+    except ValueError:
+        return CLIMB_CONTROLLED
 
 
 def weight_matrix(
@@ -109,7 +122,7 @@ def weight_matrix(
     return q
 
 
-class LuController:
+class LuController(BasePolicy):
     """One of Lu's controllers as a policy with Stable-Baselines3's ``predict``.
 
     Args:
@@ -165,8 +178,8 @@ class LuController:
         self.saturation = saturation
         self.airframe = airframe or load_airframe()
         self._m = self.airframe.arrays
-        self._lower = np.ascontiguousarray(self.airframe.control_lower, dtype=np.float64)
-        self._upper = np.ascontiguousarray(self.airframe.control_upper, dtype=np.float64)
+        self.action_map = ActionMap.of(self.airframe)
+        self._lower, self._upper = self.action_map.lower, self.action_map.upper
         self.weights = weight_matrix(laws[law], self.controlled, weights, derivative_time_s)
         p = np.zeros(lu_law.N_PARAMS)
         p[lu_law.P_LAW] = laws[law]
@@ -187,41 +200,22 @@ class LuController:
         """The fixed horizon (laws I and III; law II's starting value)."""
         return float(self.params[lu_law.P_DELTA])
 
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        """SB3-style prediction for one observation (40,) or a batch (N, 40).
-
-        Returns:
-            ``(action, state)``: actions in [-1, 1]^2 (float32), shape (2,) or (N, 2); ``state``
-            is passed through. ``self.last_extras["delta_s"]`` holds the Delta used per row.
-        """
-        obs = np.asarray(observation, dtype=np.float64)
-        if obs.shape[-1] != OBS_DIM or obs.ndim not in (1, 2):
-            raise ValueError(
-                f"observation must have shape ({OBS_DIM},) or (N, {OBS_DIM}); got {obs.shape}"
-            )
-        single = obs.ndim == 1
-        obs = np.ascontiguousarray(obs.reshape(-1, OBS_DIM))
+    def _predict_batch(self, obs: np.ndarray, episode_start: np.ndarray) -> np.ndarray:
+        """Actions in [-1, 1]^2 (float32) of the batch; ``self.last_extras["delta_s"]`` holds the
+        Delta used per row."""
+        obs = np.ascontiguousarray(obs)
         n = obs.shape[0]
         if self._delta_filter.shape[0] != n:
             self._delta_filter = np.full(n, self.delta_s)
             self._time_prev = np.full(n, -np.inf)
-        starts = np.zeros(n, dtype=np.bool_)
-        if episode_start is not None:
-            starts[:] = np.asarray(episode_start, dtype=bool).reshape(-1)
         action = np.empty((n, 2), dtype=np.float32)
         delta = np.empty(n)
         lu_law.control_batch(
             self._m, obs, self._lower, self._upper, self.params, self.weights,
-            self._delta_filter, self._time_prev, starts, action, delta,
+            self._delta_filter, self._time_prev, episode_start, action, delta,
         )  # fmt: skip
         self.last_extras = {"delta_s": delta}
-        return (action[0] if single else action), state
+        return action
 
     def __repr__(self) -> str:
         return (
@@ -301,10 +295,6 @@ def make_controller(name: str, env_id: str | None = None, env: Any = None, **kwa
     return CONTROLLERS[name](**kwargs)
 
 
-for _name in CONTROLLERS:
-    POLICIES[_name] = lambda env_id, env, _n=_name: make_controller(_n, env_id, env)
-
-
 def sample_observations(env: Any, n: int, seed: int = 0, steps: int = 200) -> np.ndarray:
     """Realistic observations for timing: one flight of ``env`` under lu3, rows repeated with
     small noise on the state to ``n`` rows."""
@@ -320,7 +310,7 @@ def sample_observations(env: Any, n: int, seed: int = 0, steps: int = 200) -> np
     base = np.asarray(rows, dtype=np.float32)
     rng = np.random.default_rng(seed)
     out = base[rng.integers(0, base.shape[0], size=n)].copy()
-    out[:, :6] *= 1.0 + 1e-3 * rng.standard_normal((n, 6)).astype(np.float32)
+    out[:, OBS_SLICES["state"]] *= 1.0 + 1e-3 * rng.standard_normal((n, N_STATE)).astype(np.float32)
     return out
 
 
@@ -338,20 +328,14 @@ def benchmark_control_rate(
     Returns:
         Evaluations per second (batch size times calls per second).
     """
-    import gymnasium as gym
-
-    import lucontrol_env
-
     if env_id is None:
         try:
-            from lucontrol_env.tasks.climb_data import load_climb_reference
-
             load_climb_reference()
-            env_id = "LuClimb-v0"
+            env_id = CLIMB_ID
         except Exception:
-            env_id = "LuChallenge1-v0"
-    if env_id not in lucontrol_env.ENV_IDS:
-        raise ValueError(f"unknown env {env_id!r}; allowed: {', '.join(lucontrol_env.ENV_IDS)}")
+            env_id = challenge_env_id(1)
+    if env_id not in ENV_IDS:
+        raise ValueError(f"unknown env {env_id!r}; allowed: {', '.join(ENV_IDS)}")
     env = gym.make(env_id)
     policy = make_controller(name, env_id, env)
     obs = sample_observations(env, max(int(n_envs), 1))

@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from lucontrol_env.envs.wrappers import incremental_to_env_action
 from lucontrol_env.sim.observation import OBS_DIM, as_observation_batch
 
 VECNORM_SUFFIX = "_vecnormalize.pkl"
@@ -99,10 +100,12 @@ class SB3Policy:
                 f"{path}: unknown action_transform {transform!r} in its metadata; allowed: "
                 'null or {"kind": "incremental", "gain": g}'
             )
-        gain = transform.get("gain") if transform else None
-        if transform and (isinstance(gain, bool) or not isinstance(gain, (int, float))):
-            raise ValueError(f"{path}: action_transform gain must be a number; got {gain!r}")
-        self.increment_gain: float | None = float(gain) if transform else None
+        self.increment_gain: float | None = None
+        if transform:
+            gain = transform.get("gain")
+            if isinstance(gain, bool) or not isinstance(gain, (int, float)):
+                raise ValueError(f"{path}: action_transform gain must be a number; got {gain!r}")
+            self.increment_gain = float(gain)
 
     def predict(
         self,
@@ -120,8 +123,6 @@ class SB3Policy:
         )
         action = np.asarray(action, dtype=np.float32)
         if self.increment_gain is not None:
-            from baselines.rl.wrappers import incremental_to_env_action
-
             action = incremental_to_env_action(obs, action, self.increment_gain)
         return action, state
 

@@ -33,8 +33,11 @@ import shutil
 import sys
 import time
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+import gymnasium as gym
 
 from baselines.rl.callbacks import (
     AtomicCheckpointCallback,
@@ -44,17 +47,47 @@ from baselines.rl.callbacks import (
     save_checkpoint,
 )
 from baselines.rl.config import TrainConfig
+from baselines.rl.hp_checks import check_algo_kwargs
 from baselines.rl.metadata import (
     jsonable_hyperparams,
     library_versions,
     tables_sha256,
     train_command,
 )
+from baselines.rl.vec_wrappers import VEC_EQUIVALENTS
+from baselines.rl.wrappers import (
+    INCREMENT_GAIN,
+    EpisodeMetricsInfo,
+    IncrementalAction,
+    TrainingReward,
+    TrainingRewardWide,
+)
 from baselines.rl.zoo import ZooEntry, import_object, read_entry, split_entry
+from lucontrol_env.envs.sb3_vec import make_sb3_vec_env
 from lucontrol_env.io import atomic_write_bytes, atomic_write_text, to_jsonable
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.base_class import BaseAlgorithm
 
 MODEL_FILE = "model.zip"
 VECNORM_SUFFIX = "_vecnormalize.pkl"
+
+#: The project's wrappers and callbacks under the dotted names the hyperparameter files give them.
+PROJECT_OBJECTS: dict[str, Any] = {
+    "baselines.rl.wrappers.IncrementalAction": IncrementalAction,
+    "baselines.rl.wrappers.TrainingReward": TrainingReward,
+    "baselines.rl.wrappers.TrainingRewardWide": TrainingRewardWide,
+    "baselines.rl.wrappers.EpisodeMetricsInfo": EpisodeMetricsInfo,
+    "baselines.rl.callbacks.EpisodeMetricsCallback": EpisodeMetricsCallback,
+    "baselines.rl.callbacks.AtomicCheckpointCallback": AtomicCheckpointCallback,
+}
+
+
+def resolve_object(dotted: str) -> Any:
+    """A wrapper or callback named in a hyperparameter file: the project's own from
+    :data:`PROJECT_OBJECTS`, any other (the user's) imported by name."""
+    found = PROJECT_OBJECTS.get(dotted)
+    return found if found is not None else import_object(dotted)
 
 
 @dataclass
@@ -76,11 +109,12 @@ class TrainResult:
     metadata: dict[str, Any]
 
 
-def algo_class(algo: str) -> type:
+def algo_class(algo: str) -> type[BaseAlgorithm]:
     """The SB3 class of ``ppo``, ``sac`` or ``td3``."""
     from stable_baselines3 import PPO, SAC, TD3
 
-    return {"ppo": PPO, "sac": SAC, "td3": TD3}[algo]
+    classes: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3}
+    return classes[algo]
 
 
 def load_entry(cfg: TrainConfig) -> ZooEntry:
@@ -91,8 +125,6 @@ def load_entry(cfg: TrainConfig) -> ZooEntry:
         ValueError: a broken file or entry, an unknown hyperparameter, a value of the wrong type or
             out of range, or no training budget (neither ``n_timesteps`` nor ``total_timesteps``).
     """
-    from baselines.rl.hp_checks import check_algo_kwargs
-
     entry = read_entry(cfg.hyperparams_path, cfg.env_ids[0])
     entry.update(cfg.extra_hyperparams)
     if cfg.n_envs is not None:
@@ -112,19 +144,19 @@ def load_entry(cfg: TrainConfig) -> ZooEntry:
     return zoo
 
 
-def _env_thunk(env_id: str, entry: ZooEntry, monitor_file: str | None):
-    def make():
-        import gymnasium as gym
-        from stable_baselines3.common.monitor import Monitor
+def _make_env(env_id: str, entry: ZooEntry, monitor_file: str | None) -> Any:
+    """One env copy: the env, the entry's wrappers, SB3's ``Monitor``. A module-level function, so
+    a subprocess that unpickles the thunk imports this module (and with it the registered ids)."""
+    from stable_baselines3.common.monitor import Monitor
 
-        import lucontrol_env  # noqa: F401 - registers the ids (also in subprocesses)
+    env = gym.make(env_id, **entry.env_kwargs)
+    for wrapper in entry.env_wrappers:
+        env = resolve_object(wrapper)(env)
+    return Monitor(env, filename=monitor_file, **entry.monitor_kwargs)
 
-        env = gym.make(env_id, **entry.env_kwargs)
-        for wrapper in entry.env_wrappers:
-            env = import_object(wrapper)(env)
-        return Monitor(env, filename=monitor_file, **entry.monitor_kwargs)
 
-    return make
+def _env_thunk(env_id: str, entry: ZooEntry, monitor_file: str | None) -> Any:
+    return partial(_make_env, env_id, entry, monitor_file)
 
 
 def _native_vec_env(env_ids: list[str], entry: ZooEntry, n_envs: int, seed: int) -> Any | None:
@@ -133,22 +165,17 @@ def _native_vec_env(env_ids: list[str], entry: ZooEntry, n_envs: int, seed: int)
     installed, or a wrapper without a batched equivalent)."""
     if len(env_ids) != 1:
         return None
-    try:
-        from lucontrol_env.envs.sb3_vec import make_sb3_vec_env
-    except ImportError:
-        return None
-    from baselines.rl.vec_wrappers import VEC_EQUIVALENTS
-
     wrappers = []
     for name in entry.env_wrappers:
         short = name.rsplit(".", 1)[-1]
         if short not in VEC_EQUIVALENTS:
             return None
-        if VEC_EQUIVALENTS[short] is not None:
-            wrappers.append(VEC_EQUIVALENTS[short])
-    from stable_baselines3.common.vec_env import VecMonitor
+        batched = VEC_EQUIVALENTS[short]
+        if batched is not None:
+            wrappers.append(batched)
+    from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 
-    venv = make_sb3_vec_env(
+    venv: VecEnv = make_sb3_vec_env(
         env_ids[0], n_envs, seed=seed, monitor=False, n_threads=1, **entry.env_kwargs
     )
     for wrapper in wrappers:
@@ -259,7 +286,7 @@ def _callbacks(cfg: TrainConfig, entry: ZooEntry, run_dir: Path, n_envs: int, wa
     for name in entry.callbacks:
         if name.endswith("EpisodeMetricsCallback"):
             continue
-        callbacks.append(import_object(name)())
+        callbacks.append(resolve_object(name)())
     if cfg.eval_freq > 0:
         n_eval = len(cfg.env_ids)
         # The same stack as training, so EvalCallback can copy the VecNormalize statistics.
@@ -386,8 +413,6 @@ def finish_run(
     steps = int(model.num_timesteps)
     transform = None
     if any(w.endswith("IncrementalAction") for w in entry.env_wrappers):
-        from baselines.rl.wrappers import INCREMENT_GAIN
-
         transform = {"kind": "incremental", "gain": INCREMENT_GAIN}
     meta = {
         "algo": cfg.algo,
