@@ -26,8 +26,8 @@ class OpenLoopPolicy(BasePolicy):
 
     Args:
         reference: The reference whose ``control`` is replayed.
-        control_dt_s: The env's control interval (s); the command for ``[t, t + dt]`` is
-            ``u*(t + dt / 2)``.
+        control_dt_s: The control interval (s) of the env it replays in, or ``None`` for the env's
+            (the stored controls are held over each of their own intervals either way).
         lower: Lower control limits ``(stabilator_rad, throttle_deg)`` of the action map
             (default: those of the shipped airframe, ``ActionMap.of(load_airframe())``).
         upper: Upper control limits.
@@ -39,7 +39,7 @@ class OpenLoopPolicy(BasePolicy):
     def __init__(
         self,
         reference: Reference,
-        control_dt_s: float = 0.0,
+        control_dt_s: float | None = None,
         lower: np.ndarray | None = None,
         upper: np.ndarray | None = None,
     ) -> None:
@@ -49,7 +49,7 @@ class OpenLoopPolicy(BasePolicy):
                 "nothing to replay open loop; use an env whose reference has them (LuClimb-v0)"
             )
         self.reference = reference
-        self.control_dt_s = float(control_dt_s)
+        self.control_dt_s = None if control_dt_s is None else float(control_dt_s)
         if lower is None or upper is None:
             self.action_map = ActionMap.of(load_airframe())
         else:
@@ -75,12 +75,13 @@ def make_open_loop(env_id: str, env: Any = None) -> OpenLoopPolicy:
         env = gym.make(env_id)
     base = getattr(env, "unwrapped", env)
     reference = getattr(base, "reference", None)
+    dt: float | None
     if reference is None and hasattr(env, "get_attr"):
         reference = env.get_attr("reference")[0]
         dt = float(env.get_attr("control_dt_s")[0])
         airframe = env.get_attr("airframe")[0]
     else:
-        dt = float(getattr(base, "control_dt_s", 0.0))
+        dt = getattr(base, "control_dt_s", None)
         airframe = getattr(base, "airframe", None) or load_airframe()
     if not isinstance(reference, Reference):
         raise ValueError(f"the env {env_id!r} exposes no reference trajectory to replay")

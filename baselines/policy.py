@@ -30,9 +30,13 @@ class BasePolicy:
 
     Attributes:
         observation_dtype: The dtype the batch is handed to :meth:`_predict_batch` in.
+        control_dt_s: The control interval the policy flies at, or ``None`` for the env's.
     """
 
     observation_dtype: ClassVar[type] = np.float64
+    #: The control interval (s) the policy is meant to fly at; ``None``: the env's (the default,
+    #: :data:`lucontrol_env.envs.config.DEFAULT_CONTROL_DT_S` unless the env says otherwise).
+    control_dt_s: float | None = None
 
     def predict(
         self,

@@ -26,7 +26,7 @@ def incremental_to_env_action(
     observation: np.ndarray, action: np.ndarray, gain: float = INCREMENT_GAIN
 ) -> np.ndarray:
     """The env action of an incremental action: ``a_env = clip(a_prev + gain * clip(a, -1, 1),
-    -1, 1)``, with ``a_prev`` the previous env action read from the observation (entries 36:38).
+    -1, 1)``, with ``a_prev`` the previous env action read from the observation (its ``previous_action`` block).
     Works on single observations (40,) and batches (N, 40)."""
     obs = np.asarray(observation, dtype=np.float32)
     a = np.clip(np.asarray(action, dtype=np.float32), -1.0, 1.0)

@@ -26,19 +26,16 @@ import numpy as np
 from numba import njit
 
 from lucontrol_env.model.state import N_STATE, STATE_OBS_SCALE
+from lucontrol_env.sim.layout import Layout
 
-OBS_DIM = 40
-OBS_SLICES = {
-    "state": slice(0, 6),
-    "reference": slice(6, 12),
-    "reference_dot": slice(12, 18),
-    "reference_ddot": slice(18, 24),
-    "error": slice(24, 30),
-    "mask": slice(30, 36),
-    "previous_action": slice(36, 38),
-    "time": slice(38, 39),
-    "progress": slice(39, 40),
-}
+#: The observation's blocks, in order: the one declaration every reader derives its offsets from.
+OBSERVATION = Layout(
+    [("state", N_STATE), ("reference", N_STATE), ("reference_dot", N_STATE),
+     ("reference_ddot", N_STATE), ("error", N_STATE), ("mask", N_STATE), ("previous_action", 2),
+     ("time", 1), ("progress", 1)]
+)  # fmt: skip
+OBS_DIM = OBSERVATION.size
+OBS_SLICES: dict[str, slice] = {name: getattr(OBSERVATION, name) for name in OBSERVATION.names}
 #: First entry of each block of ``OBS_SLICES``, for compiled code that reads entries one by one.
 OBS_STATE = OBS_SLICES["state"].start
 OBS_REFERENCE = OBS_SLICES["reference"].start
@@ -75,16 +72,16 @@ def encode_into(
     ``+-OBS_BOUND``."""
     for i in range(N_STATE):
         sc = _STATE_SCALE[i]
-        out[i] = x[i] / sc
-        out[6 + i] = s[i] / sc
-        out[12 + i] = sd[i] * DOT_TIME_S / sc
-        out[18 + i] = sdd[i] * DDOT_TIME_S2 / sc
-        out[24 + i] = (x[i] - s[i]) * mask[i] / ERROR_SCALE[i]
-        out[30 + i] = mask[i]
-    out[36] = previous_action[0]
-    out[37] = previous_action[1]
-    out[38] = t_s / TIME_SCALE_S
-    out[39] = t_s / duration_s
+        out[OBS_STATE + i] = x[i] / sc
+        out[OBS_REFERENCE + i] = s[i] / sc
+        out[OBS_REFERENCE_DOT + i] = sd[i] * DOT_TIME_S / sc
+        out[OBS_REFERENCE_DDOT + i] = sdd[i] * DDOT_TIME_S2 / sc
+        out[OBS_ERROR + i] = (x[i] - s[i]) * mask[i] / ERROR_SCALE[i]
+        out[OBS_MASK + i] = mask[i]
+    out[OBS_PREVIOUS_ACTION] = previous_action[0]
+    out[OBS_PREVIOUS_ACTION + 1] = previous_action[1]
+    out[OBS_TIME] = t_s / TIME_SCALE_S
+    out[OBS_PROGRESS] = t_s / duration_s
     for i in range(OBS_DIM):
         v = out[i]
         if v > OBS_BOUND:
@@ -146,13 +143,13 @@ def decode_observation(obs: np.ndarray) -> DecodedObservation:
         )
     sc = _STATE_SCALE
     return DecodedObservation(
-        state=o[..., 0:6] * sc,
-        reference=o[..., 6:12] * sc,
-        reference_dot=o[..., 12:18] * sc / DOT_TIME_S,
-        reference_ddot=o[..., 18:24] * sc / DDOT_TIME_S2,
-        error=o[..., 24:30] * ERROR_SCALE,
-        mask=o[..., 30:36],
-        previous_action=o[..., 36:38],
-        time_s=o[..., 38] * TIME_SCALE_S,
-        progress=o[..., 39],
+        state=o[..., OBS_SLICES["state"]] * sc,
+        reference=o[..., OBS_SLICES["reference"]] * sc,
+        reference_dot=o[..., OBS_SLICES["reference_dot"]] * sc / DOT_TIME_S,
+        reference_ddot=o[..., OBS_SLICES["reference_ddot"]] * sc / DDOT_TIME_S2,
+        error=o[..., OBS_SLICES["error"]] * ERROR_SCALE,
+        mask=o[..., OBS_SLICES["mask"]],
+        previous_action=o[..., OBS_SLICES["previous_action"]],
+        time_s=o[..., OBS_TIME] * TIME_SCALE_S,
+        progress=o[..., OBS_PROGRESS],
     )

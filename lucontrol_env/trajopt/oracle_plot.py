@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from lucontrol_env.figures import pyplot
+from lucontrol_env.io import atomic_write_bytes
 from lucontrol_env.trajopt.oracle import OracleSolution
 
 
@@ -15,10 +17,7 @@ def plot_oracle(
     solution: OracleSolution, replay: dict[str, Any], path: str, title: str = ""
 ) -> None:
     """Write a PNG: altitude error (optimiser, replay), Mach error, stabilator and throttle."""
-    from lucontrol_env.figures import pyplot as _pyplot
-    from lucontrol_env.io import atomic_write_bytes
-
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
     t = solution.time_s
     axes[0].plot(t, solution.altitude_error_ft, lw=1.4, label="optimiser")
