@@ -15,7 +15,7 @@ the driver takes every result as soon as its task finishes, so a finished shard 
 again.
 
 Leaderboard: one task per (entry, suite), flying that pair's chunks exactly as a local worker
-does (:func:`benchmarks.leaderboard.runner._task`); the outputs go through the same
+does (:func:`benchmarks.leaderboard.flights.fly_task`); the outputs go through the same
 :func:`benchmarks.leaderboard.runner.assemble`, so the numbers equal the local ones.
 """
 
@@ -290,11 +290,11 @@ def _leaderboard_pair(chunks: list[tuple[int, tuple[str, str, str, list[Any]]]])
     """Ray task: every chunk of one (entry, suite), as a local worker flies them."""
     import ray
 
-    from benchmarks.leaderboard.runner import _task, _worker_init
+    from benchmarks.leaderboard.flights import fly_task, worker_init
 
     _task_threads(ray)
-    _worker_init()
-    return [(i, _task(t)) for i, t in chunks]
+    worker_init()
+    return [(i, fly_task(t)) for i, t in chunks]
 
 
 def ray_leaderboard(cfg: Any, *, address: str | None = None, progress: bool = True) -> Any:
@@ -306,7 +306,8 @@ def ray_leaderboard(cfg: Any, *, address: str | None = None, progress: bool = Tr
     """
     from tqdm import tqdm
 
-    from benchmarks.leaderboard.runner import assemble, leaderboard_tasks, suite_cases
+    from benchmarks.leaderboard.config import suite_cases
+    from benchmarks.leaderboard.runner import assemble, leaderboard_tasks
 
     cases = suite_cases(cfg)
     tasks = leaderboard_tasks(cfg, cases)

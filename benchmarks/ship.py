@@ -26,7 +26,7 @@ from lucontrol_env.io import atomic_write_text, to_jsonable
 
 def evaluate_shipped(zip_path: Path, env_ids: list[str], n_mc: int, seed: int) -> dict[str, Any]:
     """E_max / E_bar of the shipped model: nominal flight and ``n_mc`` Monte-Carlo flights per env."""
-    from benchmarks.leaderboard.runner import fly_cases
+    from benchmarks.leaderboard.flights import fly_cases
     from lucontrol_env.tasks.suites import Case, monte_carlo
 
     out: dict[str, Any] = {"n_mc": n_mc, "mc_seed": seed}

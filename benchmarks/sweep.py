@@ -10,7 +10,7 @@ run's last complete checkpoint (``lucontrol train --resume``).
 
 When every trial has finished, each model is flown through the chosen leaderboard suites and the
 seeds of one algorithm (and grid point) are aggregated by the leaderboard's own seed statistics
-(:func:`benchmarks.leaderboard.runner.seed_groups`); everything goes to ``<out>/sweep.json``.
+(:func:`benchmarks.leaderboard.scoring.seed_groups`); everything goes to ``<out>/sweep.json``.
 """
 
 from __future__ import annotations
@@ -91,7 +91,7 @@ class SweepConfig:
 
     def __post_init__(self) -> None:
         from baselines.rl.config import ALGOS
-        from benchmarks.leaderboard.runner import SUITE_ORDER
+        from benchmarks.leaderboard.config import SUITE_ORDER
 
         if not self.algos or any(a not in ALGOS for a in self.algos):
             raise ValueError(f"algos must be among {', '.join(ALGOS)}; got {list(self.algos)}")
@@ -302,8 +302,10 @@ def score_sweep(
     cfg: SweepConfig, *, backend: str = "local", address: str | None = None, progress: bool = False
 ) -> dict[str, Any]:
     """Fly every finished trial's model through ``cfg.eval_suites`` and aggregate its seeds."""
+    from benchmarks.leaderboard.config import LeaderboardConfig
     from benchmarks.leaderboard.report import public
-    from benchmarks.leaderboard.runner import LeaderboardConfig, run_leaderboard, seed_groups
+    from benchmarks.leaderboard.runner import run_leaderboard
+    from benchmarks.leaderboard.scoring import seed_groups
 
     runs = Path(cfg.out_dir).resolve() / RUNS_DIR
     trials, specs = [], []

@@ -18,7 +18,8 @@ from cli_run import run_lucontrol
 ray = pytest.importorskip("ray")
 
 from benchmarks.distributed import ray_leaderboard, ray_monte_carlo, shard_bounds  # noqa: E402
-from benchmarks.leaderboard.runner import LeaderboardConfig, run_leaderboard  # noqa: E402
+from benchmarks.leaderboard.config import LeaderboardConfig  # noqa: E402
+from benchmarks.leaderboard.runner import run_leaderboard  # noqa: E402
 from benchmarks.monte_carlo import batched_monte_carlo  # noqa: E402
 
 STATS = ("E_bar_mean_ft", "E_bar_p95_ft", "E_bar_worst_ft", "E_max_worst_ft", "failure_rate")

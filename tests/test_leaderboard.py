@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 
 from benchmarks.cli import main
+from benchmarks.leaderboard.config import LeaderboardConfig
 from benchmarks.leaderboard.report import markdown, public, write_outputs
-from benchmarks.leaderboard.runner import LeaderboardConfig, rank, run_leaderboard
+from benchmarks.leaderboard.runner import run_leaderboard
+from benchmarks.leaderboard.scoring import rank
 
 
 class NoseDownPolicy:

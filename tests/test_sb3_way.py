@@ -116,7 +116,7 @@ def test_sb3_load_and_evaluate_policy_fly_as_lucontrol_does(name):
 @pytest.mark.slow
 @pytest.mark.parametrize("name", AGENTS)
 def test_sb3_way_gives_the_leaderboard_numbers_on_whole_flights(name):
-    from benchmarks.leaderboard.runner import fly_cases
+    from benchmarks.leaderboard.flights import fly_cases
     from lucontrol_env.tasks.suites import Case
 
     meta = pretrained_info(name)

@@ -11,13 +11,9 @@ import time
 def _leaderboard(args: argparse.Namespace) -> int:
     from benchmarks.cli._backend import check_local
     from benchmarks.cli._output import check_output_dir, output_set
+    from benchmarks.leaderboard.config import LeaderboardConfig, default_entries, suite_cases
     from benchmarks.leaderboard.report import markdown, public, write_outputs
-    from benchmarks.leaderboard.runner import (
-        LeaderboardConfig,
-        default_entries,
-        run_leaderboard,
-        suite_cases,
-    )
+    from benchmarks.leaderboard.runner import run_leaderboard
     from lucontrol_env.io import print_json
 
     _check_numbers(args)
@@ -108,7 +104,7 @@ def _check_specs(entries: list[str]) -> None:
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``leaderboard``."""
     from benchmarks.cli._backend import add_backend_arguments
-    from benchmarks.leaderboard.runner import SUITE_ORDER
+    from benchmarks.leaderboard.config import SUITE_ORDER
 
     p = sub.add_parser(
         "leaderboard",

@@ -99,7 +99,7 @@ def _positive_int(text: str) -> int:
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``sweep``."""
     from benchmarks.cli._backend import add_backend_arguments
-    from benchmarks.leaderboard.runner import SUITE_ORDER
+    from benchmarks.leaderboard.config import SUITE_ORDER
 
     p = sub.add_parser(
         "sweep",

@@ -20,15 +20,16 @@ from typing import Any
 
 import numpy as np
 
+from benchmarks.leaderboard.config import SUITE_TITLES
+from lucontrol_env.model.airframe import load_airframe
+from lucontrol_env.tasks.point_to_point_suite import load_bounds
+
 ORACLE_SUITES = ("challenge", "point_to_point")
 #: Smallest E_bar of the oracle used as a divisor, ft (a near-perfect flight has E_bar ~ 0).
 MIN_DIVISOR_FT = 0.1
 
 
 def _bounds_by_name() -> tuple[dict[str, dict[str, Any]], str | None]:
-    from lucontrol_env.model.airframe import load_airframe
-    from lucontrol_env.tasks.point_to_point_suite import load_bounds
-
     try:
         doc = load_bounds()
     except ValueError as exc:
@@ -132,8 +133,6 @@ def _f(x: float | None) -> str:
 
 def oracle_lines(result: dict[str, Any]) -> list[str]:
     """Markdown section: the oracle row and the ratios of every entry."""
-    from benchmarks.leaderboard.runner import SUITE_TITLES
-
     summary = result.get("oracle") or oracle_summary(result)
     if summary.get("status") != "ok":
         return ["", "## Oracle bounds", "", f"No oracle ratios: {summary.get('reason')}."]

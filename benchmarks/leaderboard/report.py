@@ -9,7 +9,9 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.leaderboard.runner import SUITE_TITLES
+from benchmarks.leaderboard.config import SUITE_TITLES
+from benchmarks.leaderboard.oracle_scores import oracle_lines
+from benchmarks.leaderboard.seed_stats import performance_profile_figure, seed_statistics
 from lucontrol_env.io import atomic_write_bytes, atomic_write_text, to_jsonable
 
 FIGURE_SUITES = ("table1", "table2", "robustness", "challenge")
@@ -85,8 +87,6 @@ def markdown(result: dict[str, Any]) -> str:
         lines += ["", "n/a (the entry cannot fly the suite):", ""]
         lines += [f"[^{k}]: {n[2:]}" for k, n in enumerate(notes, 1)]
     lines += _headline_lines(result) + _iqm_lines(result) + _seed_lines(result)
-    from benchmarks.leaderboard.oracle_scores import oracle_lines
-
     lines += oracle_lines(result)
     lines += _compute_lines(result)
     for s in suites:
@@ -296,8 +296,6 @@ def readme_section(result: dict[str, Any]) -> str:
     iqm = _iqm_lines(result)
     if iqm:
         parts += ["", "#" + "\n".join(iqm).strip()]
-    from benchmarks.leaderboard.oracle_scores import oracle_lines
-
     oracle = oracle_lines(result)
     if oracle:
         parts += ["", "\n".join("#" + x if x.startswith("#") else x for x in oracle).strip()]
@@ -405,8 +403,6 @@ def _iqm_bar_chart(
 
 def profile_chart(result: dict[str, Any], s: str, path: Path) -> Path | None:
     """Performance profiles (fraction of flights with E_bar* <= tau) of the leading algorithms."""
-    from benchmarks.leaderboard.seed_stats import performance_profile_figure
-
     stats = (result.get("seed_stats") or {}).get("suites", {}).get(s)
     if not stats:
         return None
@@ -462,8 +458,6 @@ def error_histories(result: dict[str, Any], s: str, path: Path) -> Path | None:
 
 def write_outputs(result: dict[str, Any], out_dir: str | Path, figures: bool = True) -> list[Path]:
     """Write LEADERBOARD.md, leaderboard.json and (optionally) the figures into ``out_dir``."""
-    from benchmarks.leaderboard.seed_stats import seed_statistics
-
     out = Path(out_dir)
     if "seed_stats" not in result:
         result["seed_stats"] = seed_statistics(result)
