@@ -4,15 +4,16 @@ from __future__ import annotations
 
 import argparse
 
+from benchmarks.cli._output import check_output_dir, output_set
+from benchmarks.reproduction.flights import CONTROL_DT_S, MIN_CONTROL_DT_S
+from benchmarks.reproduction.run import run_reproduction
+from lucontrol_env.io import print_json
+
 #: Most worker processes ``--workers`` accepts.
 MAX_WORKERS = 64
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from benchmarks.cli._output import check_output_dir, output_set
-    from benchmarks.reproduction.flights import CONTROL_DT_S, MIN_CONTROL_DT_S, run_reproduction
-    from lucontrol_env.io import print_json
-
     if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
         raise ValueError(f"--workers must be within [1, {MAX_WORKERS}]; got {args.workers}")
     if not MIN_CONTROL_DT_S <= args.control_dt_s <= 0.1:  # also NaN
@@ -44,8 +45,6 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``reproduce``."""
-    from benchmarks.reproduction.flights import CONTROL_DT_S, MIN_CONTROL_DT_S
-
     p = sub.add_parser("reproduce", help="run the paper's experiments and write a report")
     p.add_argument(
         "--out",

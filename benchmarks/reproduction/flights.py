@@ -1,8 +1,8 @@
 """Reproduction of the paper's experiments: Tables 1-2, Sec. V robustness, Sec. VI tasks.
 
-:func:`run_reproduction` builds the flights (:class:`Job`), flies them on all cores (spawn-safe
-worker :func:`run_job`), repeats each at half the control interval, and hands the results to
-:mod:`benchmarks.reproduction.report`, which writes ``REPRODUCTION.md``, ``reproduction.json`` and
+:func:`benchmarks.reproduction.run.run_reproduction` builds the flights (:class:`Job`), flies them
+on all cores (spawn-safe worker :func:`run_job`), repeats each at half the control interval, and
+hands the results to :mod:`benchmarks.reproduction.report`, which writes ``REPRODUCTION.md``, ``reproduction.json`` and
 the figures. The paper's numbers come from ``benchmarks/paper_numbers.json``.
 
 Sections:
@@ -23,7 +23,6 @@ Sections:
 from __future__ import annotations
 
 import json
-import os
 import time
 from concurrent.futures import as_completed
 from dataclasses import dataclass, field, replace
@@ -335,43 +334,6 @@ class Reproduction:
     lu3_diagnosis: tuple[list[dict[str, Any]], dict[str, Any]] | None = None
 
 
-def run_reproduction(
-    out_dir: str | Path,
-    quick: bool = False,
-    workers: int | None = None,
-    progress: bool = True,
-    control_dt_s: float = CONTROL_DT_S,
-) -> dict[str, Any]:
-    """Fly everything, write ``REPRODUCTION.md``, ``reproduction.json`` and the figures into
-    ``out_dir`` (atomically) and return the JSON summary.
-
-    Raises:
-        ValueError: if ``control_dt_s`` is not in [MIN_CONTROL_DT_S, 0.1] s.
-    """
-    from benchmarks.reproduction.report import write_report
-
-    dt = float(control_dt_s)
-    if not MIN_CONTROL_DT_S <= dt <= 0.1:
-        raise ValueError(
-            f"control_dt_s must be in [{MIN_CONTROL_DT_S:g}, 0.1] s; got {control_dt_s!r}"
-        )
-    start = time.perf_counter()
-    climb_ok, climb_error = climb_available()
-    jobs = build_jobs(quick, climb_ok, dt)
-    n_workers = workers or min(2, os.cpu_count() or 1)
-    results = run_jobs(jobs, n_workers, progress)
-    diagnosis = None
-    if not quick:
-        from benchmarks.reproduction.lu3_diagnosis import diagnose
-
-        diagnosis = diagnose(include_nmpc=False)
-    repro = Reproduction(
-        results, climb_ok, climb_error, quick, time.perf_counter() - start, n_workers, dt,
-        lu3_diagnosis=diagnosis,
-    )  # fmt: skip
-    return write_report(repro, Path(out_dir))
-
-
 __all__ = [
     "TABLE1_CONTROLLER_II",
     "Job",
@@ -380,5 +342,4 @@ __all__ = [
     "model_flight_reference",
     "run_job",
     "run_jobs",
-    "run_reproduction",
 ]

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from typing import Any
 
-from benchmarks.reproduction.report import (
+from benchmarks.reproduction.cells import (
     NEAR_ZERO_FT,
     POLICY_LABEL,
-    _fmt,
-    _paper,
+    fmt_flight,
+    fmt_paper,
     per_controller_text,
 )
 from lucontrol_env.sim.kernel import GROUND_ALTITUDE_FT
@@ -59,8 +59,8 @@ def render_markdown(repro, idx: dict, data: dict[str, Any]) -> str:
     else:
         rows = []
         for name, d in p["table1"].items():
-            rows.append([name, _paper(d["I"]), _fmt(idx.get(("comparison", name, "lu1"))),
-                         _paper(d["II"]), _fmt(idx.get(("comparison", name, "lu2")))])  # fmt: skip
+            rows.append([name, fmt_paper(d["I"]), fmt_flight(idx.get(("comparison", name, "lu1"))),
+                         fmt_paper(d["II"]), fmt_flight(idx.get(("comparison", name, "lu2")))])  # fmt: skip
         md += ["## Table 1 (controllers I and II)", "",
                "The climbs (zero error, Tables 1-2, robustness) fly with no ground, the paper's "
                "condition (its Table 1 flies a -5 deg theta0 below h = 0); the Challenge tasks and "
@@ -76,18 +76,18 @@ def render_markdown(repro, idx: dict, data: dict[str, Any]) -> str:
                _table(["table", "controller", "paper", "ours", "ours not finished"], frows), ""]  # fmt: skip
         rows = []
         for name, d in p["table2"].items():
-            rows.append([name, _paper(d["III"]), _fmt(idx.get(("comparison", name, "lu3"))),
-                         _fmt(idx.get(("comparison", name, "lu3-qp"))),
-                         _fmt(idx.get(("comparison", name, "lu1"))),
-                         _fmt(idx.get(("comparison", name, "lu2")))])  # fmt: skip
+            rows.append([name, fmt_paper(d["III"]), fmt_flight(idx.get(("comparison", name, "lu3"))),
+                         fmt_flight(idx.get(("comparison", name, "lu3-qp"))),
+                         fmt_flight(idx.get(("comparison", name, "lu1"))),
+                         fmt_flight(idx.get(("comparison", name, "lu2")))])  # fmt: skip
         md += ["## Table 2 (controller III)", "",
                _table(["perturbation", "paper III", "ours III", "ours III-QP", "ours I", "ours II"],
                       rows), ""]  # fmt: skip
         rows = []
         for name, d in p["robustness"].items():
-            rows.append([name, _paper(d["III"]), _fmt(idx.get(("robustness", name, "lu3"))),
-                         _fmt(idx.get(("robustness", name, "lu3-qp"))), d["open-loop"],
-                         _fmt(idx.get(("robustness", name, "open-loop")))])  # fmt: skip
+            rows.append([name, fmt_paper(d["III"]), fmt_flight(idx.get(("robustness", name, "lu3"))),
+                         fmt_flight(idx.get(("robustness", name, "lu3-qp"))), d["open-loop"],
+                         fmt_flight(idx.get(("robustness", name, "open-loop")))])  # fmt: skip
         md += ["## Robustness (Sec. V)", "",
                _table(["case", "paper III", "ours III", "ours III-QP", "paper open loop",
                        "ours open loop"], rows), ""]  # fmt: skip
@@ -182,7 +182,7 @@ def render_markdown(repro, idx: dict, data: dict[str, Any]) -> str:
     if zero:
         md += ["## Zero initial error", "",
                _table(["reference", "controller", "E_max / E_bar"],
-                      [[n, POLICY_LABEL[pol], _fmt(idx[("zero-error", n, pol)])] for n, pol in zero]),
+                      [[n, POLICY_LABEL[pol], fmt_flight(idx[("zero-error", n, pol)])] for n, pol in zero]),
                ""]  # fmt: skip
     if data["figures"]:
         md += ["## Figures", ""] + [f"- [{f}]({f})" for f in data["figures"]] + [""]

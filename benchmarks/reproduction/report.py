@@ -9,11 +9,16 @@ from typing import Any
 
 import numpy as np
 
+from benchmarks.reproduction.cells import (
+    NEAR_ZERO_FT,
+    POLICY_LABEL,
+    fmt_flight,
+    per_controller_text,
+)
 from benchmarks.reproduction.flights import DELTA_TRACE_S
 from lucontrol_env.sim.kernel import GROUND_ALTITUDE_FT
 from lucontrol_env.tasks.suites import TABLE1_CONTROLLER_II
 
-POLICY_LABEL = {"lu1": "I", "lu2": "II", "lu3": "III", "lu3-qp": "III-QP", "open-loop": "open loop"}
 HALVING_TOLERANCE = 0.02
 HALVING_ABS_FT = 1.0
 ZERO_ERROR_FT = 10.0
@@ -27,28 +32,6 @@ def _index(results: list[dict]) -> dict[tuple[str, str, str], dict]:
             continue
         out[(job.section, job.case.name, job.policy)] = r
     return out
-
-
-def _fmt(r: dict | None) -> str:
-    if r is None:
-        return "-"
-    if "error" in r:
-        return "error"
-    m = r["metrics"]
-    s = f"{m['E_max_ft']:.4g} / {m['E_bar_ft']:.4g}"
-    if m["crashed"]:
-        s += f" (crash {m['time_flown_s']:.1f} s)"
-    elif m["departed"]:
-        s += f" (departed {m['time_flown_s']:.1f} s)"
-    return s
-
-
-def _paper(pair: Any) -> str:
-    if pair is None:
-        return "-"
-    if isinstance(pair, str):
-        return pair
-    return f"{pair[0]:g} / {pair[1]:g}"
 
 
 def _ok(r: dict | None) -> bool:
@@ -70,10 +53,6 @@ def _ebar(r: dict | None) -> float:
     return r["metrics"]["E_bar_ft"]
 
 
-#: Below this E_max (ft) a flight counts as tracking from (near) zero error in the halving table.
-NEAR_ZERO_FT = 10.0
-
-
 def _halving_kind(policy: str, e0: float, e1: float) -> str:
     """Why a flight's E_max may move with the control interval (a label for the report)."""
     if policy == "lu2":
@@ -91,11 +70,6 @@ def _per_controller(rows: list[dict]) -> dict[str, tuple[int, int]]:
         if mine:
             out[pol] = (sum(r["within"] for r in mine), len(mine))
     return out
-
-
-def per_controller_text(by_controller: dict[str, tuple[int, int]]) -> str:
-    """``"I 18 of 18, II 10 of 18, ..."`` from :func:`_per_controller`'s counts."""
-    return ", ".join(f"{POLICY_LABEL[p]} {a} of {n}" for p, (a, n) in by_controller.items())
 
 
 def delta_branch_time_s(a: dict | None, b: dict | None, factor: float = 2.0) -> float | None:
@@ -302,8 +276,8 @@ def _claims(repro, idx: dict, halving: dict) -> list[dict[str, Any]]:
         claims.append({
             "claim": "III robust to the wind and +-30 % aero where the open-loop controls crash",
             "paper": "III: wind 857/403, +30 % 628/346, -30 % 1170/436; open loop crashed in each",
-            "ours": "III: " + "; ".join(f"{n} {_fmt(r)}" for n, r in zip(rob, iii, strict=True))
-            + ". Open loop: " + "; ".join(f"{n} {_fmt(r)}" for n, r in zip(rob, ol, strict=True)),
+            "ours": "III: " + "; ".join(f"{n} {fmt_flight(r)}" for n, r in zip(rob, iii, strict=True))
+            + ". Open loop: " + "; ".join(f"{n} {fmt_flight(r)}" for n, r in zip(rob, ol, strict=True)),
             "holds": iii_ok and ol_bad,
             "criterion": "III finishes every case; the open loop crashes, departs or errs > 1000 ft in each",
         })  # fmt: skip
