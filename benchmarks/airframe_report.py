@@ -1,4 +1,4 @@
-"""What the airframe does, against published data: ``python -m benchmarks.airframe_report``.
+"""What the airframe does, against published data: ``lucontrol report airframe``.
 
 Three measurements of the shipped tables, printed as Markdown (the README's model section) and
 written as JSON (``--out``):
@@ -16,9 +16,7 @@ written as JSON (``--out``):
 
 from __future__ import annotations
 
-import argparse
 import json
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -27,7 +25,9 @@ from lucontrol_env.data.thrust_model import DECK_FILE
 from lucontrol_env.model.airframe import Airframe, aero_coefficients, load_airframe, thrust_lbf
 from lucontrol_env.model.atmosphere import density_slug_ft3, speed_of_sound_fps
 from lucontrol_env.model.energy_state import specific_excess_power_fps
+from lucontrol_env.model.state import IH, IV
 from lucontrol_env.model.trim import short_period, solve_trim
+from lucontrol_env.tasks.climb_data import load_climb_reference
 
 CHALLENGE_POINTS = (
     ("task 1 (9,800 ft, Mach 0.5)", 9_800.0, 0.5),
@@ -107,9 +107,6 @@ def short_period_row(airframe: Airframe, label: str, altitude_ft: float, mach: f
 
 def climb_points(n: int = 8) -> list[tuple[str, float, float]]:
     """``n`` points of the shipped minimum-time climb (time, altitude, Mach), level-trimmable."""
-    from lucontrol_env.model.state import IH, IV
-    from lucontrol_env.tasks.climb_data import load_climb_reference
-
     ref = load_climb_reference()
     out = []
     for k in np.linspace(0, ref.time_s.size - 1, n).astype(int):
@@ -169,20 +166,3 @@ def markdown(report: dict[str, Any]) -> str:
         f"{report['sea_level_specific_excess_power_mach_0_9_fps']:,.0f} ft/s.",
     ]
     return "\n".join(lines)
-
-
-def main(argv: list[str] | None = None) -> None:
-    """Command line: print the Markdown; ``--out FILE`` also writes the JSON."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=None, help="JSON file to write")
-    args = parser.parse_args(argv)
-    report = build_report()
-    if args.out:
-        from lucontrol_env.io import atomic_write_text
-
-        atomic_write_text(args.out, json.dumps(report, indent=2) + "\n")
-    print(markdown(report))
-
-
-if __name__ == "__main__":
-    main()

@@ -8,20 +8,23 @@ brake release. This study rebuilds the tables with only the sea-level-static thr
 time climb (:func:`lucontrol_env.trajopt.climb.solve_min_time_climb`, same options) on each, and
 reports the time to 50,000 ft, so the climb time can be read against thrust-to-weight::
 
-    python -m benchmarks.climb_thrust [--out FILE.json] [--thrust-lbf 68000 58200 47600]
+    lucontrol report climb-thrust [--out FILE.json] [--thrust-lbf 68000 58200 47600]
 
 The rows are evidence, not a model change: the shipped tables keep the paper's 68,000 lbf.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
+
+from lucontrol_env.data.airframe_design import DESIGN
+from lucontrol_env.data.build_tables import build
+from lucontrol_env.model.airframe import load_airframe
+from lucontrol_env.trajopt.climb import solve_min_time_climb
 
 #: Sea-level-static maximum thrust of both engines, lbf: the paper's 2 x 34,000; two
 #: F100-PW-229 (29,100 lbf each); two F100-PW-100 (23,800 lbf each, the F-15A and Streak Eagle).
@@ -34,11 +37,6 @@ def climb_time_at_thrust(thrust_sls_lbf: float, n_intervals: int = 80) -> dict[s
     Returns:
         The thrust, static thrust-to-weight ratio, solver status, final time (s) and wall time.
     """
-    from lucontrol_env.data.airframe_design import DESIGN
-    from lucontrol_env.data.build_tables import build
-    from lucontrol_env.model.airframe import load_airframe
-    from lucontrol_env.trajopt.climb import solve_min_time_climb
-
     if not thrust_sls_lbf > 0.0:
         raise ValueError(f"thrust_sls_lbf must be positive, got {thrust_sls_lbf!r}")
     design = replace(DESIGN, thrust_sls_max_lbf=float(thrust_sls_lbf))
@@ -54,29 +52,3 @@ def climb_time_at_thrust(thrust_sls_lbf: float, n_intervals: int = 80) -> dict[s
         "final_time_s": float(result.final_time_s),
         "wall_time_s": time.perf_counter() - start,
     }
-
-
-def main(argv: list[str] | None = None) -> None:
-    """Command line; prints one row per thrust and optionally writes JSON."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--thrust-lbf", type=float, nargs="+", default=list(DEFAULT_THRUST_LBF))
-    parser.add_argument("--intervals", type=int, default=80, help="collocation intervals")
-    parser.add_argument("--out", type=Path, help="JSON file of the rows")
-    args = parser.parse_args(argv)
-    rows = []
-    for thrust in args.thrust_lbf:
-        row = climb_time_at_thrust(thrust, args.intervals)
-        rows.append(row)
-        print(
-            f"SLS thrust {row['thrust_sls_lbf']:>9,.0f} lbf  T/W {row['static_thrust_to_weight']:.2f}"
-            f"  time to 50,000 ft {row['final_time_s']:6.1f} s  ({row['solver_status']},"
-            f" {row['wall_time_s']:.0f} s wall)"
-        )
-    if args.out:
-        from lucontrol_env.io import atomic_write_text
-
-        atomic_write_text(args.out, json.dumps({"rows": rows}, indent=2) + "\n")
-
-
-if __name__ == "__main__":
-    main()

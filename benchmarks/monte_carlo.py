@@ -9,7 +9,6 @@ is kept (an aircraft that ends early is autoreset and flies on uncounted, so eve
 moves all N)::
 
     lucontrol montecarlo [--n 10000] [--policy lu3] [--seed 0] [--out DIR] [--json]
-    python -m benchmarks.monte_carlo [--n 10000] [--policy lu3] [--seed 0] [--json]
 
 Reported: wall time, flights and aircraft-steps per second, the E_bar distribution (mean, 95th
 percentile, worst over finished flights) and the failure rate (crash or envelope departure).
@@ -17,12 +16,14 @@ percentile, worst over finished flights) and the failure rate (crash or envelope
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
 from typing import Any
 
 import numpy as np
+
+from baselines.lu import make_controller
+from lucontrol_env.envs.vector_env import make_vector_env
+from lucontrol_env.io import atomic_write_bytes
 
 #: Batched policies this study accepts (their ``predict`` takes an (N, 40) observation batch).
 POLICIES = ("lu1", "lu2", "lu3", "lu3-qp")
@@ -44,9 +45,6 @@ def batched_monte_carlo(
     Raises:
         ValueError: if ``n`` is not a positive integer or ``policy`` is not a Lu controller.
     """
-    from baselines.lu import make_controller
-    from lucontrol_env.envs.vector_env import make_vector_env
-
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise ValueError(f"n must be a positive integer; got {n!r}")
     if policy not in POLICIES:
@@ -133,8 +131,6 @@ def plot_monte_carlo(result: dict[str, Any], path: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from lucontrol_env.io import atomic_write_bytes
-
     f = result["flights"]
     e_bar = np.asarray(f["E_bar_ft"], dtype=float)[~np.asarray(f["failed"], dtype=bool)]
     fig, ax = plt.subplots(figsize=(7, 4))
@@ -159,18 +155,6 @@ def plot_monte_carlo(result: dict[str, Any], path: str) -> None:
     atomic_write_bytes(path, buf.getvalue())
 
 
-def main(argv: list[str] | None = None) -> None:
-    """Command line: prints a summary line (or JSON)."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--n", type=int, default=10_000, help="flights (default 10,000)")
-    parser.add_argument("--policy", default="lu3", choices=POLICIES)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    args = parser.parse_args(argv)
-    out = batched_monte_carlo(args.n, args.policy, args.seed, progress=not args.json)
-    print(json.dumps(out, indent=2) if args.json else summary_line(out))
-
-
 def summary_line(result: dict[str, Any]) -> str:
     """One line of a :func:`batched_monte_carlo` result for people (n/a if every flight failed)."""
 
@@ -185,7 +169,3 @@ def summary_line(result: dict[str, Any]) -> str:
         f"{ft('E_bar_mean_ft')}, 95th percentile {ft('E_bar_p95_ft')}, worst "
         f"{ft('E_bar_worst_ft')}; {100 * result['failure_rate']:.1f} % crashed or departed"
     )
-
-
-if __name__ == "__main__":
-    main()

@@ -1,9 +1,9 @@
 """Compute and store the oracle's bounds: the Challenge tasks and the point-to-point suite.
 
-    python -m benchmarks.oracle_bounds [--out lucontrol_env/data/oracle_bounds.json]
+    lucontrol report oracle-bounds [--out lucontrol_env/data/oracle_bounds.json]
         [--n 24] [--seed 2026] [--intervals 200] [--coarse-intervals 40] [--only NAME ...]
 
-Every task is solved by :func:`lucontrol_env.trajopt.oracle_replay.run_oracle` (the same as
+Every task is solved by :func:`benchmarks.oracle_runs.oracle_bound` (the same as
 ``lucontrol oracle``; each entry stores its own command line) and the file is rewritten, whole and
 atomically, after each task, so an interrupted run keeps every finished task (``complete`` says
 whether all are there) and a rerun skips those already computed on the same tables and settings.
@@ -12,29 +12,28 @@ The file records the suite generator (seed, size), the tables' hash and this com
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
-from lucontrol_env.tasks.point_to_point_suite import (
-    BOUNDS_FILE,
-    DEFAULT_SEED,
-    DEFAULT_SIZE,
-    POINT_TO_POINT_ENV_ID,
-    point_to_point_tasks,
-)
+from benchmarks.oracle_runs import oracle_bound, oracle_command
+from lucontrol_env.io import atomic_write_text, to_jsonable
+from lucontrol_env.model.airframe import load_airframe
+from lucontrol_env.tasks.catalog import CHALLENGE_IDS
+from lucontrol_env.tasks.point_to_point_suite import POINT_TO_POINT_ENV_ID, point_to_point_tasks
+from lucontrol_env.trajopt.oracle import OracleSettings
 
-CHALLENGE_IDS = ("LuChallenge1-v0", "LuChallenge2-v0", "LuChallenge3-v0")
+#: The command that makes the bounds file (stored in it, without its options).
+PROGRAM = "lucontrol report oracle-bounds"
 
 
 def task_list(n: int, seed: int, challenge: bool = True) -> list[dict[str, Any]]:
     """``{"name", "kind", "env_id", "env_args"}`` of every task to bound."""
     tasks = []
     if challenge:
-        for k, env_id in enumerate(CHALLENGE_IDS, start=1):
+        for k, env_id in CHALLENGE_IDS.items():
             tasks.append(
                 {"name": f"task {k}", "kind": "challenge", "env_id": env_id, "env_args": {}}
             )
@@ -81,62 +80,53 @@ def bounds_markdown(doc: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _command(args: argparse.Namespace) -> str:
-    parts = ["python -m benchmarks.oracle_bounds", f"--n {args.n}", f"--seed {args.seed}",
-             f"--intervals {args.intervals}", f"--coarse-intervals {args.coarse_intervals}"]  # fmt: skip
-    return " ".join(parts)
+def bounds_command(n: int, seed: int, intervals: int, coarse_intervals: int) -> str:
+    """The command line stored in the bounds file."""
+    return (
+        f"{PROGRAM} --n {n} --seed {seed} --intervals {intervals} "
+        f"--coarse-intervals {coarse_intervals}"
+    )
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point (see the module docstring)."""
-    p = argparse.ArgumentParser(prog="python -m benchmarks.oracle_bounds", description=__doc__)
-    p.add_argument("--out", default=str(BOUNDS_FILE))
-    p.add_argument("--n", type=int, default=DEFAULT_SIZE, help="point-to-point tasks")
-    p.add_argument("--seed", type=int, default=DEFAULT_SEED)
-    p.add_argument("--intervals", type=int, default=200)
-    p.add_argument("--coarse-intervals", type=int, default=40)
-    p.add_argument("--only", nargs="+", default=None, metavar="NAME", help="just these tasks")
-    p.add_argument("--report", default=None, metavar="FILE.md",
-                   help="only write a Markdown table of the stored bounds (no solving)")  # fmt: skip
-    args = p.parse_args(argv)
-    try:
-        if args.report:
-            from lucontrol_env.io import atomic_write_text
-            from lucontrol_env.tasks.point_to_point_suite import load_bounds
-
-            atomic_write_text(args.report, bounds_markdown(load_bounds(args.out)))
-            return 0
-        return _run(args)
-    except ValueError as exc:
-        sys.stderr.write(f"oracle_bounds: error: {str(exc).splitlines()[0]}\n")
-        return 2
+def _options(command: str) -> str:
+    """A stored command's options (files written under an earlier program name still match)."""
+    return command.partition(" --")[2]
 
 
-def _run(args: argparse.Namespace) -> int:
-    from benchmarks.cli.oracle import oracle_command
-    from benchmarks.cli.trajopt import _stdout_to_stderr
-    from lucontrol_env.io import atomic_write_text, to_jsonable
-    from lucontrol_env.model.airframe import load_airframe
-    from lucontrol_env.trajopt.oracle import OracleSettings
-    from lucontrol_env.trajopt.oracle_replay import run_oracle
+def compute_bounds(
+    out: str | Path,
+    n: int,
+    seed: int,
+    intervals: int,
+    coarse_intervals: int,
+    only: list[str] | None = None,
+) -> None:
+    """Solve every task (or those named in ``only``) and write the bounds file ``out`` (see the
+    module docstring); tasks already in ``out`` on the same tables and settings are kept.
 
-    if not 1 <= args.n <= 200:
-        raise ValueError(f"--n must be within [1, 200]; got {args.n}")
+    Raises:
+        ValueError: ``n`` outside [1, 200], or an unknown name in ``only``.
+    """
+    if not 1 <= n <= 200:
+        raise ValueError(f"--n must be within [1, 200]; got {n}")
     sha = load_airframe().tables_sha256
-    settings = OracleSettings(n_intervals=args.intervals)
-    tasks = task_list(args.n, args.seed)
-    if args.only:
-        unknown = sorted(set(args.only) - {t["name"] for t in tasks})
+    settings = OracleSettings(n_intervals=intervals)
+    command = bounds_command(n, seed, intervals, coarse_intervals)
+    tasks = task_list(n, seed)
+    if only:
+        unknown = sorted(set(only) - {t["name"] for t in tasks})
         if unknown:
             raise ValueError(f"unknown task names {unknown}; allowed: {[t['name'] for t in tasks]}")
-    out_path = Path(args.out)
+    out_path = Path(out)
     old: dict[str, Any] = {}
     if out_path.exists():
         try:
             prev = json.loads(out_path.read_text())
         except ValueError:
             prev = {}
-        same = prev.get("tables_sha256") == sha and prev.get("command") == _command(args)
+        same = prev.get("tables_sha256") == sha and _options(prev.get("command", "")) == _options(
+            command
+        )
         if same:
             old = {t["name"]: t for t in prev.get("tasks", []) if "oracle" in t}
     done: list[dict[str, Any]] = []
@@ -146,55 +136,47 @@ def _run(args: argparse.Namespace) -> int:
         if (
             keep is not None
             and keep.get("env_args") == task["env_args"]
-            and (not args.only or name not in args.only)
+            and name not in (only or [])
         ):
             done.append(keep)
             continue
-        if args.only and name not in args.only:
+        if only and name not in only:
             continue
         env_args = [f"{k}={v:g}" for k, v in task["env_args"].items()]
         start = time.perf_counter()
-        with _stdout_to_stderr():
-            result = run_oracle(task["env_id"], dict(task["env_args"]), settings,
-                                args.coarse_intervals)  # fmt: skip
-        result.pop("_flight", None)
-        result["command"] = oracle_command(task["env_id"], env_args, [], args.intervals,
-                                           args.coarse_intervals, "0.01")  # fmt: skip
+        result, _ = oracle_bound(
+            task["env_id"], dict(task["env_args"]), settings, coarse_intervals,
+            oracle_command(task["env_id"], env_args, [], intervals, coarse_intervals, "0.01"),
+        )  # fmt: skip
         done.append({**task, "oracle": result})
         sys.stderr.write(
             f"{name}: E_max {result['E_max_ft']:.1f} ft (optimiser {result['optimiser']['E_max_ft']:.1f}),"
             f" Mach error {result['max_mach_error']:.4f}, attainable "
             f"{result['challenge_limits_attainable']}, {time.perf_counter() - start:.0f} s\n"
         )
-        doc = {
-            "generator": {
-                "module": "lucontrol_env.tasks.point_to_point_suite",
-                "n": args.n,
-                "seed": args.seed,
-            },  # fmt: skip
-            "tables_sha256": sha,
-            "command": _command(args),
-            "settings": to_jsonable(settings),
-            "complete": False,
-            "tasks": done,
-        }
-        atomic_write_text(out_path, json.dumps(to_jsonable(doc), indent=1) + "\n")
+        _write(out_path, n, seed, sha, command, settings, False, done)
     names = {t["name"] for t in done}
+    order = [x["name"] for x in tasks]
+    _write(out_path, n, seed, sha, command, settings, all(t["name"] in names for t in tasks),
+           sorted(done, key=lambda t: order.index(t["name"])))  # fmt: skip
+
+
+def _write(
+    path: Path,
+    n: int,
+    seed: int,
+    sha: str,
+    command: str,
+    settings: OracleSettings,
+    complete: bool,
+    tasks: list[dict[str, Any]],
+) -> None:
     doc = {
-        "generator": {
-            "module": "lucontrol_env.tasks.point_to_point_suite",
-            "n": args.n,
-            "seed": args.seed,
-        },
+        "generator": {"module": "lucontrol_env.tasks.point_to_point_suite", "n": n, "seed": seed},
         "tables_sha256": sha,
-        "command": _command(args),
+        "command": command,
         "settings": to_jsonable(settings),
-        "complete": all(t["name"] in names for t in tasks),
-        "tasks": sorted(done, key=lambda t: [x["name"] for x in tasks].index(t["name"])),
+        "complete": complete,
+        "tasks": tasks,
     }
-    atomic_write_text(out_path, json.dumps(to_jsonable(doc), indent=1) + "\n")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+    atomic_write_text(path, json.dumps(to_jsonable(doc), indent=1) + "\n")

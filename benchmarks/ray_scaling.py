@@ -2,8 +2,8 @@
 
 ::
 
-    python -m benchmarks.ray_scaling --n 10000                       # the local backend
-    python -m benchmarks.ray_scaling --n 10000 --address HOST:PORT   # the cluster at HOST:PORT
+    lucontrol report ray-scaling --n 10000                       # the local backend
+    lucontrol report ray-scaling --n 10000 --address HOST:PORT   # the cluster at HOST:PORT
 
 Prints one JSON object: flights per second and wall time, the cluster's CPUs and nodes, the
 shards, the cost of an empty task (batched and alone), and the bytes one shard returns (pickled,
@@ -12,17 +12,20 @@ as Ray ships it). ``docs/distributed/two_node.sh`` runs it on one machine as two
 
 from __future__ import annotations
 
-import argparse
-import json
-import os
 import pickle
-import sys
+
+from benchmarks.distributed import (
+    _monte_carlo_shard,
+    cluster_cpus,
+    ray_monte_carlo,
+    ray_session,
+    task_overhead_s,
+)
+from benchmarks.monte_carlo import batched_monte_carlo
 
 
 def measure_local(n: int, policy: str, seed: int) -> dict:
     """The local backend: one batched env on this machine's threads."""
-    from benchmarks.monte_carlo import batched_monte_carlo
-
     batched_monte_carlo(8, policy, seed)  # compiled code loaded before timing
     r = batched_monte_carlo(n, policy, seed)
     return {"backend": "local", **_rates(r), "threads": _threads()}
@@ -31,14 +34,6 @@ def measure_local(n: int, policy: str, seed: int) -> dict:
 def measure_ray(n: int, policy: str, seed: int, address: str, shard_size: int | None) -> dict:
     """The cluster at ``address``: a warm-up run (every worker loads the compiled code), the
     timed run, the empty-task cost and one shard's returned bytes."""
-    from benchmarks.distributed import (
-        _monte_carlo_shard,
-        cluster_cpus,
-        ray_monte_carlo,
-        ray_session,
-        task_overhead_s,
-    )
-
     with ray_session(address) as ray:
         cpus = cluster_cpus(ray)
         ray_monte_carlo(4 * cpus, policy, seed, shard_size=2)
@@ -75,28 +70,3 @@ def _threads() -> int:
     import numba
 
     return int(numba.get_num_threads())
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Command line (see the module docstring)."""
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--n", type=int, default=10_000)
-    p.add_argument("--policy", default="lu3")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--address", default=None)
-    p.add_argument("--shard-size", type=int, default=None)
-    a = p.parse_args(argv)
-    if a.n < 1:
-        sys.stderr.write(f"ray_scaling: --n must be a positive integer; got {a.n}\n")
-        return 2
-    if a.address is None:
-        out = measure_local(a.n, a.policy, a.seed)
-    else:
-        out = measure_ray(a.n, a.policy, a.seed, a.address, a.shard_size)
-    out["load_average_1min"] = round(os.getloadavg()[0], 2)
-    print(json.dumps(out))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

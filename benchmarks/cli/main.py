@@ -37,6 +37,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "best achievable flight of a task (optimal control, replayed through the env)",
     ),
     "reproduce": ("benchmarks.cli.reproduce", "run the paper's experiments and write a report"),
+    "report": (
+        "benchmarks.cli.report",
+        "the studies behind the README's numbers (airframe, oracle bounds, ...)",
+    ),
     "sweep": (
         "benchmarks.cli.sweep",
         "train algorithms x seeds as Ray Tune trials, resumable; seed statistics on the suites",

@@ -3,12 +3,20 @@
 from __future__ import annotations
 
 import argparse
-import contextlib
+import json
 import sys
 from typing import Any
 
+import gymnasium as gym
+
+import lucontrol_env
 from benchmarks.cli._common import parse_key_values
-from lucontrol_env.io import atomic_write_text, print_json
+from benchmarks.cli._output import check_figure_path, check_file_path
+from benchmarks.oracle_runs import oracle_bound, oracle_command
+from lucontrol_env.io import atomic_write_text, print_json, to_jsonable
+from lucontrol_env.trajopt._casadi import require_casadi
+from lucontrol_env.trajopt.oracle import OracleSettings
+from lucontrol_env.trajopt.oracle_plot import plot_oracle
 
 #: Env arguments the oracle does not take: it optimises the nominal model.
 _REFUSED = {
@@ -31,33 +39,7 @@ def oracle_env_kwargs(env_args: list[str], perturb: list[str]) -> dict[str, Any]
     return kwargs
 
 
-def oracle_command(
-    env_id: str,
-    env_args: list[str],
-    perturb: list[str],
-    intervals: int,
-    coarse_intervals: int | None,
-    mach_limit: str,
-) -> str:
-    """The ``lucontrol oracle`` command line that computes a bound (stored beside it)."""
-    parts = ["lucontrol", "oracle", env_id]
-    parts += [f"--env-arg {a}" for a in env_args] + [f"--perturb {p}" for p in perturb]
-    parts += [f"--intervals {intervals}"]
-    if coarse_intervals is not None:
-        parts += [f"--coarse-intervals {coarse_intervals}"]
-    parts += [f"--mach-limit {mach_limit}", "--json"]
-    return " ".join(parts)
-
-
 def _oracle(args: argparse.Namespace) -> int:
-    import json
-
-    import lucontrol_env
-    from benchmarks.cli._output import check_figure_path, check_file_path
-    from benchmarks.cli.trajopt import _stdout_to_stderr
-    from lucontrol_env.io import to_jsonable
-    from lucontrol_env.trajopt._casadi import require_casadi
-
     if args.env_id not in lucontrol_env.ENV_IDS:
         raise ValueError(
             f"unknown env {args.env_id!r}; allowed: {', '.join(lucontrol_env.ENV_IDS)}"
@@ -86,23 +68,18 @@ def _oracle(args: argparse.Namespace) -> int:
         check_figure_path(args.plot, "--plot")
     kwargs = oracle_env_kwargs(args.env_arg, args.perturb)
     require_casadi()
-    import gymnasium as gym
-
     try:
         gym.make(args.env_id, **kwargs)  # bad task arguments fail here, in one line
     except TypeError as exc:
         raise ValueError(f"bad argument for {args.env_id}: {exc}") from exc
-    from lucontrol_env.trajopt.oracle import OracleSettings
-    from lucontrol_env.trajopt.oracle_replay import run_oracle
-
     settings = OracleSettings(n_intervals=args.intervals, mach_limit=mach_limit)
-    quiet = args.json or not args.progress
-    with _stdout_to_stderr() if quiet else contextlib.nullcontext():
-        result = run_oracle(args.env_id, kwargs, settings, args.coarse_intervals, args.progress)
-    flight = result.pop("_flight")
-    result["command"] = oracle_command(
+    command = oracle_command(
         args.env_id, args.env_arg, args.perturb, args.intervals, args.coarse_intervals,
         args.mach_limit,
+    )  # fmt: skip
+    result, flight = oracle_bound(
+        args.env_id, kwargs, settings, args.coarse_intervals, command,
+        progress=args.progress, log_to_stderr=args.json or not args.progress,
     )  # fmt: skip
     if not result["optimiser"]["success"]:
         sys.stderr.write(
@@ -111,8 +88,6 @@ def _oracle(args: argparse.Namespace) -> int:
             "env's flight of the returned controls\n"
         )
     if args.plot:
-        from lucontrol_env.trajopt.oracle_plot import plot_oracle
-
         plot_oracle(flight["solution"], flight["replay"], args.plot, title=args.env_id)
         result["plot"] = args.plot
     if args.out:

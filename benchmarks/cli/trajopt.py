@@ -4,40 +4,35 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import os
 import sys
 import time
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from baselines.plotting import _pyplot
 from benchmarks.cli._common import print_human
-from lucontrol_env.io import print_json
+from benchmarks.cli._output import check_figure_path, check_file_path
+from benchmarks.oracle_runs import stdout_to_stderr
+from lucontrol_env.io import atomic_write_bytes, print_json
+from lucontrol_env.model.airframe import load_airframe
+from lucontrol_env.model.atmosphere import speed_of_sound_fps
+from lucontrol_env.model.energy_state import energy_climb_estimate, energy_height_ft
+from lucontrol_env.model.state import IH, IV
+from lucontrol_env.tasks.climb_data import (
+    CLIMB_FILE,
+    build_climb_reference,
+    save_climb_reference,
+)
+from lucontrol_env.trajopt import solve_bryson_f4
+from lucontrol_env.trajopt.climb import solve_min_time_climb
 
 _DEG = 180.0 / np.pi
 
 
-@contextlib.contextmanager
-def _stdout_to_stderr() -> Iterator[None]:
-    """Send everything written to file descriptor 1 (IPOPT's log included) to stderr."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    os.dup2(2, 1)
-    try:
-        yield
-    finally:
-        sys.stdout.flush()
-        os.dup2(saved, 1)
-        os.close(saved)
-
-
 def climb_summary(reference: Any, airframe: Any, throttle_bound_deg: float) -> dict[str, Any]:
     """Final time, Mach and altitude at key points, and the time spent on each control limit."""
-    from lucontrol_env.model.atmosphere import speed_of_sound_fps
-    from lucontrol_env.model.state import IH, IV
-
     t = reference.time_s
     x, u = reference.state, reference.control
     mach = x[:, IV] / np.array([speed_of_sound_fps(h) for h in x[:, IH]])
@@ -86,9 +81,6 @@ def energy_state_check(reference: Any, airframe: Any, throttle_deg: float) -> di
     The optimal climb flies the same tables at the same throttle bound, so it may not be faster
     than this estimate (:mod:`lucontrol_env.model.energy_state`).
     """
-    from lucontrol_env.model.energy_state import energy_climb_estimate, energy_height_ft
-    from lucontrol_env.model.state import IH, IV
-
     x = reference.state
     e0 = float(energy_height_ft(x[0, IH], x[0, IV]))
     ef = float(energy_height_ft(x[-1, IH], x[-1, IV]))
@@ -115,11 +107,6 @@ def energy_state_check(reference: Any, airframe: Any, throttle_deg: float) -> di
 
 def plot_climb(reference: Any, path: str) -> None:
     """Altitude against Mach, and the control histories."""
-    from baselines.plotting import _pyplot
-    from lucontrol_env.io import atomic_write_bytes
-    from lucontrol_env.model.atmosphere import speed_of_sound_fps
-    from lucontrol_env.model.state import IH, IV
-
     plt = _pyplot()
     x, u, t = reference.state, reference.control, reference.time_s
     mach = x[:, IV] / np.array([speed_of_sound_fps(h) for h in x[:, IH]])
@@ -151,9 +138,6 @@ INTERVALS_RANGE = (10, 1000)
 
 def _check_arguments(args: argparse.Namespace) -> None:
     """Every option's range and the output files, before the optimiser runs."""
-    from benchmarks.cli._output import check_figure_path, check_file_path
-    from lucontrol_env.model.airframe import load_airframe
-
     if args.problem == "climb":
         if not (5000.0 <= args.target_altitude_ft <= 55000.0):  # also NaN
             raise ValueError(
@@ -183,9 +167,7 @@ def _trajopt(args: argparse.Namespace) -> int:
         ) from exc
     _check_arguments(args)
     if args.problem == "bryson-f4":
-        from lucontrol_env.trajopt import solve_bryson_f4
-
-        with _stdout_to_stderr() if args.json else contextlib.nullcontext():
+        with stdout_to_stderr() if args.json else contextlib.nullcontext():
             result = solve_bryson_f4()
         out = {
             "problem": "bryson-f4",
@@ -198,17 +180,9 @@ def _trajopt(args: argparse.Namespace) -> int:
             "wall_time_s": result.wall_time_s,
         }
     else:
-        from lucontrol_env.model.airframe import load_airframe
-        from lucontrol_env.tasks.climb_data import (
-            CLIMB_FILE,
-            build_climb_reference,
-            save_climb_reference,
-        )
-        from lucontrol_env.trajopt.climb import solve_min_time_climb
-
         start = time.perf_counter()
         airframe = load_airframe()
-        with _stdout_to_stderr():
+        with stdout_to_stderr():
             result = solve_min_time_climb(
                 target_altitude_ft=args.target_altitude_ft,
                 n_intervals=args.intervals,

@@ -1,7 +1,7 @@
 """The oracle row of the leaderboard and every entry's errors as ratios to the oracle's.
 
 The oracle's bounds (``lucontrol_env/data/oracle_bounds.json``, made by
-``python -m benchmarks.oracle_bounds``) give, for each Challenge task and each point-to-point
+``lucontrol report oracle-bounds``) give, for each Challenge task and each point-to-point
 task, the best achievable E_max and E_bar of that very flight (see :mod:`lucontrol_env.trajopt`).
 For every entry and flight of those suites the ratios
 
@@ -37,7 +37,7 @@ def _bounds_by_name() -> tuple[dict[str, dict[str, Any]], str | None]:
     if doc.get("tables_sha256") != load_airframe().tables_sha256:
         return (
             {},
-            "the stored bounds were computed on other tables; rerun python -m benchmarks.oracle_bounds",
+            "the stored bounds were computed on other tables; rerun lucontrol report oracle-bounds",
         )
     return {t["name"]: t for t in doc.get("tasks", []) if "oracle" in t}, None
 

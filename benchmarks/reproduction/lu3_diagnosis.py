@@ -1,7 +1,7 @@
 """Why controller III moves altitude the wrong way on gentle point-to-point tasks: numbers, a
 figure and ``docs/lu3_diagnosis.md``.
 
-    python -m benchmarks.reproduction.lu3_diagnosis [--out docs] [--no-nmpc]
+    lucontrol report lu3-diagnosis [--out docs] [--no-nmpc]
 
 Two parts:
 
@@ -20,10 +20,8 @@ Two parts:
 
 from __future__ import annotations
 
-import argparse
 import io
 import json
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -299,23 +297,3 @@ def write_report(
         json.dumps(to_jsonable(public(steps, flights)), indent=1) + "\n",
     )
     return [md, png, js]
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Entry point (see the module docstring)."""
-    p = argparse.ArgumentParser(
-        prog="python -m benchmarks.reproduction.lu3_diagnosis", description=__doc__
-    )
-    p.add_argument("--out", default="docs")
-    p.add_argument("--no-nmpc", action="store_true", help="skip the NMPC flights (slow)")
-    args = p.parse_args(argv)
-    steps, flights = diagnose(include_nmpc=not args.no_nmpc)
-    command = "python -m benchmarks.reproduction.lu3_diagnosis --out " + args.out
-    command += " --no-nmpc" if args.no_nmpc else ""
-    paths = write_report(steps, flights, Path(args.out), command)
-    sys.stderr.write("wrote " + ", ".join(str(x) for x in paths) + "\n")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -1,0 +1,143 @@
+"""``lucontrol report NAME``: the studies behind the README's and docs' numbers.
+
+``airframe`` (the airframe against published data), ``climb-thrust`` (minimum time to climb
+against installed thrust), ``oracle-bounds`` (the oracle's bounds of the Challenge and
+point-to-point tasks), ``lu3-diagnosis`` (why Lu III moves altitude the wrong way on gentle tasks)
+and ``ray-scaling`` (the Monte-Carlo study on a Ray cluster against the local backend).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+from benchmarks import airframe_report, climb_thrust, oracle_bounds, ray_scaling
+from benchmarks.reproduction import lu3_diagnosis
+from lucontrol_env.io import atomic_write_text
+from lucontrol_env.tasks.point_to_point_suite import (
+    BOUNDS_FILE,
+    DEFAULT_SEED,
+    DEFAULT_SIZE,
+    load_bounds,
+)
+
+
+def _airframe(args: argparse.Namespace) -> int:
+    report = airframe_report.build_report()
+    if args.out:
+        atomic_write_text(args.out, json.dumps(report, indent=2) + "\n")
+    print(airframe_report.markdown(report))
+    return 0
+
+
+def _climb_thrust(args: argparse.Namespace) -> int:
+    rows = []
+    for thrust in args.thrust_lbf:
+        row = climb_thrust.climb_time_at_thrust(thrust, args.intervals)
+        rows.append(row)
+        print(
+            f"SLS thrust {row['thrust_sls_lbf']:>9,.0f} lbf  T/W {row['static_thrust_to_weight']:.2f}"
+            f"  time to 50,000 ft {row['final_time_s']:6.1f} s  ({row['solver_status']},"
+            f" {row['wall_time_s']:.0f} s wall)"
+        )
+    if args.out:
+        atomic_write_text(args.out, json.dumps({"rows": rows}, indent=2) + "\n")
+    return 0
+
+
+def _oracle_bounds(args: argparse.Namespace) -> int:
+    if args.report:
+        atomic_write_text(args.report, oracle_bounds.bounds_markdown(load_bounds(args.out)))
+        return 0
+    oracle_bounds.compute_bounds(
+        args.out, args.n, args.seed, args.intervals, args.coarse_intervals, args.only
+    )
+    return 0
+
+
+def _lu3_diagnosis(args: argparse.Namespace) -> int:
+    steps, flights = lu3_diagnosis.diagnose(include_nmpc=not args.no_nmpc)
+    command = "lucontrol report lu3-diagnosis --out " + args.out
+    command += " --no-nmpc" if args.no_nmpc else ""
+    paths = lu3_diagnosis.write_report(steps, flights, Path(args.out), command)
+    sys.stderr.write("wrote " + ", ".join(str(x) for x in paths) + "\n")
+    return 0
+
+
+def _ray_scaling(args: argparse.Namespace) -> int:
+    if args.n < 1:
+        raise ValueError(f"--n must be a positive integer; got {args.n}")
+    if args.address is None:
+        out = ray_scaling.measure_local(args.n, args.policy, args.seed)
+    else:
+        out = ray_scaling.measure_ray(args.n, args.policy, args.seed, args.address, args.shard_size)
+    out["load_average_1min"] = round(os.getloadavg()[0], 2)
+    print(json.dumps(out))
+    return 0
+
+
+def _first_line(doc: str | None) -> str:
+    return (doc or "").strip().splitlines()[0]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``report`` and its studies."""
+    p = sub.add_parser(
+        "report", help="the studies behind the README's numbers (airframe, oracle bounds, ...)",
+        description=__doc__,
+    )  # fmt: skip
+    reports = p.add_subparsers(dest="report", required=True, metavar="NAME")
+
+    r = reports.add_parser(
+        "airframe", help=_first_line(airframe_report.__doc__), description=airframe_report.__doc__
+    )
+    r.add_argument("--out", type=Path, default=None, help="JSON file to write")
+    r.set_defaults(func=_airframe)
+
+    r = reports.add_parser(
+        "climb-thrust", help=_first_line(climb_thrust.__doc__), description=climb_thrust.__doc__
+    )
+    r.add_argument(
+        "--thrust-lbf", type=float, nargs="+", default=list(climb_thrust.DEFAULT_THRUST_LBF),
+        help="sea-level-static thrusts of both engines (lbf), one climb each",
+    )  # fmt: skip
+    r.add_argument("--intervals", type=int, default=80, help="collocation intervals")
+    r.add_argument("--out", type=Path, help="JSON file of the rows")
+    r.set_defaults(func=_climb_thrust)
+
+    r = reports.add_parser(
+        "oracle-bounds", help=_first_line(oracle_bounds.__doc__), description=oracle_bounds.__doc__
+    )
+    r.add_argument("--out", default=str(BOUNDS_FILE), help="the bounds file (JSON)")
+    r.add_argument("--n", type=int, default=DEFAULT_SIZE, help="point-to-point tasks")
+    r.add_argument("--seed", type=int, default=DEFAULT_SEED, help="seed of the task generator")
+    r.add_argument("--intervals", type=int, default=200, help="collocation intervals")
+    r.add_argument(
+        "--coarse-intervals", type=int, default=40, help="intervals of the first, coarse solve"
+    )
+    r.add_argument("--only", nargs="+", default=None, metavar="NAME", help="just these tasks")
+    r.add_argument("--report", default=None, metavar="FILE.md",
+                   help="only write a Markdown table of the stored bounds (no solving)")  # fmt: skip
+    r.set_defaults(func=_oracle_bounds)
+
+    r = reports.add_parser(
+        "lu3-diagnosis", help=_first_line(lu3_diagnosis.__doc__), description=lu3_diagnosis.__doc__
+    )
+    r.add_argument("--out", default="docs", help="folder of the Markdown, JSON and figure")
+    r.add_argument("--no-nmpc", action="store_true", help="skip the NMPC flights (slow)")
+    r.set_defaults(func=_lu3_diagnosis)
+
+    r = reports.add_parser(
+        "ray-scaling", help=_first_line(ray_scaling.__doc__), description=ray_scaling.__doc__
+    )
+    r.add_argument("--n", type=int, default=10_000, help="flights")
+    r.add_argument("--policy", default="lu3", help="Lu controller")
+    r.add_argument("--seed", type=int, default=0, help="seed of the Monte-Carlo draw")
+    r.add_argument(
+        "--address", default=None, help="Ray cluster HOST:PORT (default: the local backend)"
+    )
+    r.add_argument("--shard-size", type=int, default=None, help="flights per Ray task")
+    r.set_defaults(func=_ray_scaling)
