@@ -31,6 +31,11 @@ from typing import Any
 
 import numpy as np
 
+from benchmarks.leaderboard.config import suite_cases
+from benchmarks.leaderboard.flights import fly_task, worker_init
+from benchmarks.leaderboard.runner import assemble, leaderboard_tasks
+from benchmarks.monte_carlo import POLICIES, batched_monte_carlo, flight_statistics
+
 #: The Ray minor version the extra pins and the tests run on.
 RAY_VERSION = "2.60"
 BACKENDS = ("local", "ray")
@@ -157,8 +162,6 @@ def _monte_carlo_shard(
     """Ray task: flights ``first .. first + count - 1`` of the study (see the module docstring)."""
     import ray
 
-    from benchmarks.monte_carlo import batched_monte_carlo, flight_statistics
-
     _task_threads(ray)
     who = {"shard": index, "pid": os.getpid(), "node": ray.get_runtime_context().get_node_id()}
     _log_attempt(log, event="start", **who)
@@ -214,8 +217,6 @@ def ray_monte_carlo(
         ValueError: As the local study, or a bad ``shard_size`` / ``address``.
         ImportError: Ray is not installed.
     """
-    from benchmarks.monte_carlo import POLICIES, flight_statistics
-
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise ValueError(f"n must be a positive integer; got {n!r}")
     if policy not in POLICIES:
@@ -290,8 +291,6 @@ def _leaderboard_pair(chunks: list[tuple[int, tuple[str, str, str, list[Any]]]])
     """Ray task: every chunk of one (entry, suite), as a local worker flies them."""
     import ray
 
-    from benchmarks.leaderboard.flights import fly_task, worker_init
-
     _task_threads(ray)
     worker_init()
     return [(i, fly_task(t)) for i, t in chunks]
@@ -305,9 +304,6 @@ def ray_leaderboard(cfg: Any, *, address: str | None = None, progress: bool = Tr
         ValueError: A bad ``address``.
     """
     from tqdm import tqdm
-
-    from benchmarks.leaderboard.config import suite_cases
-    from benchmarks.leaderboard.runner import assemble, leaderboard_tasks
 
     cases = suite_cases(cfg)
     tasks = leaderboard_tasks(cfg, cases)

@@ -21,14 +21,13 @@ from typing import Any
 import numpy as np
 
 from baselines.pretrained import PRETRAINED_DIR, sb3_env
+from benchmarks.leaderboard.flights import fly_cases
 from lucontrol_env.io import atomic_write_text, to_jsonable
+from lucontrol_env.tasks.suites import Case, monte_carlo
 
 
 def evaluate_shipped(zip_path: Path, env_ids: list[str], n_mc: int, seed: int) -> dict[str, Any]:
     """E_max / E_bar of the shipped model: nominal flight and ``n_mc`` Monte-Carlo flights per env."""
-    from benchmarks.leaderboard.flights import fly_cases
-    from lucontrol_env.tasks.suites import Case, monte_carlo
-
     out: dict[str, Any] = {"n_mc": n_mc, "mc_seed": seed}
     for env_id in env_ids:
         cases = [Case(env_id, "nominal")] + monte_carlo(n_mc, seed, env_id=env_id)

@@ -27,6 +27,12 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+import lucontrol_env  # noqa: F401  (registers the ids)
+from baselines.lu import benchmark_control_rate
+from benchmarks.monte_carlo import batched_monte_carlo
+from lucontrol_env.envs.flight_env import LuFlightEnv
+from lucontrol_env.envs.vector_env import make_vector_env
+
 BATCH_SIZES = (1, 64, 1024, 8192)
 QUICK_BATCH_SIZES = (1, 64, 1024)
 #: Longest wall time spent on one SyncVectorEnv measurement (large N steps slowly).
@@ -36,8 +42,6 @@ CONTROLLERS = ("lu1", "lu2", "lu3")
 
 def default_env_id() -> str:
     """``LuClimb-v0`` when its reference data is built, else ``LuChallenge1-v0``."""
-    import lucontrol_env  # noqa: F401  (registers the ids)
-
     try:
         gym.make("LuClimb-v0")
     except Exception:  # the climb reference is data built by `lucontrol trajopt`
@@ -72,8 +76,6 @@ def single_env_benchmark(
     env_id: str = "LuClimb-v0", seconds: float = 2.0, repeats: int = 3
 ) -> dict[str, Any]:
     """Steps per second of ``env_id`` and of Pendulum-v1, and their ratio (best of ``repeats``)."""
-    import lucontrol_env  # noqa: F401  (registers the ids)
-
     lu = gym.make(env_id)
     pendulum = gym.make("Pendulum-v1")
     lu_sps = max(steps_per_second(lu, seconds) for _ in range(repeats))
@@ -153,8 +155,6 @@ def batched_benchmark(
     (it picks whichever of one or all threads is faster at the moment). SyncVectorEnv sub-environments share one reference (as LuVectorEnv's do) and
     are wrapped as ``gym.make`` wraps them; its large-N runs are capped at ``SYNC_MAX_SECONDS``.
     """
-    from lucontrol_env.envs.vector_env import make_vector_env
-
     rows: list[dict[str, Any]] = []
     one = partial(make_vector_env, 1, env_id=env_id)
     _measured_build(one)  # warm caches and imports
@@ -202,8 +202,6 @@ def _sync_vector_env(template: Any, n: int) -> gym.vector.SyncVectorEnv:
     """Gymnasium's SyncVectorEnv of n single envs flying the template's configuration."""
     from gymnasium.wrappers import OrderEnforcing, PassiveEnvChecker
 
-    from lucontrol_env.envs.flight_env import LuFlightEnv
-
     def make() -> gym.Env:
         env = LuFlightEnv(
             template.reference, control_dt_s=template.control_dt_s, airframe=template.airframe
@@ -228,9 +226,11 @@ def ppo_benchmark(
         import torch
         from stable_baselines3 import PPO
         from stable_baselines3.common.vec_env import DummyVecEnv
+
+        # The SB3 adapter's module imports Stable-Baselines3 (an optional library) at its top.
+        from lucontrol_env.envs.sb3_vec import make_sb3_vec_env
     except ImportError as exc:
         return {"skipped": f"stable-baselines3 is not installed ({exc})"}
-    from lucontrol_env.envs.sb3_vec import make_sb3_vec_env
 
     n_steps = max(total_steps // (2 * n_envs), 16)
 
@@ -270,14 +270,7 @@ def ppo_benchmark(
 def control_benchmark(
     batched: list[dict[str, Any]], seconds: float = 1.0, sizes: tuple[int, ...] = (1, 8192)
 ) -> dict[str, Any]:
-    """Control evaluations per second of Lu I, II, III at each N, beside the env's rate at that N.
-
-    Needs ``baselines.lu.benchmark_control_rate(name, n_envs, seconds)``; skipped without it.
-    """
-    try:
-        from baselines.lu import benchmark_control_rate
-    except ImportError as exc:
-        return {"skipped": f"baselines.lu.benchmark_control_rate is not available ({exc})"}
+    """Control evaluations per second of Lu I, II, III at each N, beside the env's rate at that N."""
     env_rate = {row["n_envs"]: row["aircraft_steps_per_s"] for row in batched}
     rows = []
     for name in CONTROLLERS:
@@ -371,8 +364,6 @@ MONTE_CARLO_FLIGHTS = 10_000
 def monte_carlo_benchmark(env_id: str, n: int) -> dict[str, Any]:
     """Wall time of ``n`` randomised Lu III flights, batched (:mod:`benchmarks.monte_carlo`)."""
     try:
-        from benchmarks.monte_carlo import batched_monte_carlo
-
         return batched_monte_carlo(n, "lu3", 0, env_id)
     except ImportError as exc:
         return {"skipped": f"the Lu controllers are not available ({exc})"}

@@ -22,6 +22,14 @@ from itertools import product
 from pathlib import Path
 from typing import Any
 
+from baselines.rl.config import ALGOS, TrainConfig
+from benchmarks.distributed import ray_leaderboard, ray_session
+from benchmarks.leaderboard.config import SUITE_ORDER, LeaderboardConfig
+from benchmarks.leaderboard.report import public
+from benchmarks.leaderboard.runner import run_leaderboard
+from benchmarks.leaderboard.scoring import seed_groups
+from lucontrol_env.io import atomic_write_text
+
 #: Sweep state directory (Tune's experiment) under the output directory.
 TUNE_DIR = "tune"
 RUNS_DIR = "runs"
@@ -90,9 +98,6 @@ class SweepConfig:
     eval_max_cases: int | None = None
 
     def __post_init__(self) -> None:
-        from baselines.rl.config import ALGOS
-        from benchmarks.leaderboard.config import SUITE_ORDER
-
         if not self.algos or any(a not in ALGOS for a in self.algos):
             raise ValueError(f"algos must be among {', '.join(ALGOS)}; got {list(self.algos)}")
         if len(set(self.algos)) != len(self.algos):
@@ -148,7 +153,6 @@ class SweepConfig:
 def train_trial(cfg: SweepConfig, trial: dict[str, Any]) -> dict[str, Any]:
     """One trial: ``lucontrol train`` into its own run directory, continued from the run's last
     checkpoint if it has one; a run that finished (its ``model.json`` exists) is left as it is."""
-    from baselines.rl.config import TrainConfig
     from baselines.rl.train import train
 
     runs = Path(cfg.out_dir).resolve() / RUNS_DIR
@@ -208,8 +212,6 @@ def _sweep_dict(cfg: SweepConfig) -> dict[str, Any]:
 
 def _run_on_ray(cfg: SweepConfig, resume: bool, address: str | None, verbose: int) -> None:
     from ray import tune
-
-    from benchmarks.distributed import ray_session
 
     out = Path(cfg.out_dir).resolve()
     path = out / TUNE_DIR
@@ -277,8 +279,6 @@ def run_sweep(
         FileNotFoundError: ``resume`` without a sweep to resume.
         RuntimeError: A trial failed (after Tune's retries).
     """
-    from lucontrol_env.io import atomic_write_text
-
     if backend not in ("local", "ray"):
         raise ValueError(f"backend must be 'local' or 'ray'; got {backend!r}")
     out = Path(cfg.out_dir)
@@ -302,11 +302,6 @@ def score_sweep(
     cfg: SweepConfig, *, backend: str = "local", address: str | None = None, progress: bool = False
 ) -> dict[str, Any]:
     """Fly every finished trial's model through ``cfg.eval_suites`` and aggregate its seeds."""
-    from benchmarks.leaderboard.config import LeaderboardConfig
-    from benchmarks.leaderboard.report import public
-    from benchmarks.leaderboard.runner import run_leaderboard
-    from benchmarks.leaderboard.scoring import seed_groups
-
     runs = Path(cfg.out_dir).resolve() / RUNS_DIR
     trials, specs = [], []
     for trial in cfg.trials():
@@ -329,8 +324,6 @@ def score_sweep(
         workers=1 if backend == "ray" else 2,
     )
     if backend == "ray":
-        from benchmarks.distributed import ray_leaderboard
-
         board = ray_leaderboard(lb, address=address, progress=progress)
     else:
         board = run_leaderboard(lb, progress=progress)

@@ -5,16 +5,17 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+import lucontrol_env
+from benchmarks import speed
+from benchmarks.cli._output import check_file_path
+from benchmarks.speed import default_env_id, machine_info, single_env_benchmark
+from lucontrol_env.io import atomic_write_text, print_json, to_jsonable
+
 #: Longest timing budget per measurement ``--seconds`` accepts (s).
 MAX_SECONDS = 600.0
 
 
 def _bench(args: argparse.Namespace) -> int:
-    import lucontrol_env
-    from benchmarks.cli._output import check_file_path
-    from benchmarks.speed import default_env_id, machine_info, single_env_benchmark
-    from lucontrol_env.io import atomic_write_text, print_json, to_jsonable
-
     if not 0.0 < args.seconds <= MAX_SECONDS:  # also NaN and infinity
         raise ValueError(f"--seconds must be within (0, {MAX_SECONDS:g}]; got {args.seconds:g}")
     if args.env_id is not None and args.env_id not in lucontrol_env.ENV_IDS:
@@ -29,7 +30,6 @@ def _bench(args: argparse.Namespace) -> int:
         "machine": machine_info(),
         "single_env": single_env_benchmark(env_id, args.seconds),
     }
-    from benchmarks import speed
 
     extra = getattr(speed, "extended_benchmarks", None)
     if extra is not None and not args.quick:

@@ -4,17 +4,17 @@ from __future__ import annotations
 
 import argparse
 
+import lucontrol_env
+from baselines.plotting import plot_flights
+from baselines.registry import make_policy
 from benchmarks.cli._common import add_scenario_arguments, print_human, scenario_kwargs
 from benchmarks.cli._output import check_figure_path
+from lucontrol_env.envs.rollout import fly
 from lucontrol_env.io import print_json
 
 
 def _fly(args: argparse.Namespace) -> int:
     import gymnasium as gym
-
-    import lucontrol_env
-    from baselines.registry import make_policy
-    from lucontrol_env.envs.rollout import fly
 
     if args.env_id not in lucontrol_env.ENV_IDS:
         raise ValueError(
@@ -45,8 +45,6 @@ def _fly(args: argparse.Namespace) -> int:
         **record.metrics,
     }
     if args.plot:
-        from baselines.plotting import plot_flights
-
         base = env.unwrapped
         offsets = {k: v for k, v in base._episode_perturbation.as_dict().items() if v}
         scenario = (

@@ -7,15 +7,23 @@ import argparse
 import sys
 import time
 
+from baselines.registry import make_policy, policy_names
+from baselines.sb3_loading import load_sb3_policy
+from benchmarks.cli._backend import add_backend_arguments, check_local
+from benchmarks.cli._output import check_output_dir, output_set
+from benchmarks.distributed import ray_leaderboard
+from benchmarks.leaderboard.config import (
+    SUITE_ORDER,
+    LeaderboardConfig,
+    default_entries,
+    suite_cases,
+)
+from benchmarks.leaderboard.report import markdown, public, write_outputs
+from benchmarks.leaderboard.runner import run_leaderboard
+from lucontrol_env.io import print_json
+
 
 def _leaderboard(args: argparse.Namespace) -> int:
-    from benchmarks.cli._backend import check_local
-    from benchmarks.cli._output import check_output_dir, output_set
-    from benchmarks.leaderboard.config import LeaderboardConfig, default_entries, suite_cases
-    from benchmarks.leaderboard.report import markdown, public, write_outputs
-    from benchmarks.leaderboard.runner import run_leaderboard
-    from lucontrol_env.io import print_json
-
     _check_numbers(args)
     out = check_output_dir(args.out, "--out", marker="leaderboard.json")
     entries = [] if args.no_defaults else default_entries()
@@ -36,8 +44,6 @@ def _leaderboard(args: argparse.Namespace) -> int:
     )  # fmt: skip
     start = time.perf_counter()
     if args.backend == "ray":
-        from benchmarks.distributed import ray_leaderboard
-
         result = ray_leaderboard(cfg, address=args.address, progress=not args.no_progress)
     else:
         check_local(args)
@@ -79,20 +85,14 @@ def _check_specs(entries: list[str]) -> None:
     """Fail early, in one line, on a spec that names nothing (the flights are in subprocesses)."""
     from pathlib import Path
 
-    from baselines.registry import policy_names
-
     names = set(policy_names())
     for spec in entries:
         if spec in names:
             continue
         if spec.endswith(".zip"):
-            from baselines.sb3_loading import load_sb3_policy
-
             load_sb3_policy(spec)
             continue
         if ":" in spec and not Path(spec).exists():
-            from baselines.registry import make_policy
-
             make_policy(spec, "LuChallenge1-v0")
             continue
         raise ValueError(
@@ -103,9 +103,6 @@ def _check_specs(entries: list[str]) -> None:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``leaderboard``."""
-    from benchmarks.cli._backend import add_backend_arguments
-    from benchmarks.leaderboard.config import SUITE_ORDER
-
     p = sub.add_parser(
         "leaderboard",
         help="score every policy (Lu I-III, open loop, pretrained agents, yours) on the suites",

@@ -7,12 +7,12 @@ import sys
 
 from benchmarks.cli._common import print_human
 from lucontrol_env.io import print_json, to_jsonable
+from lucontrol_env.model.airframe import load_airframe
+from lucontrol_env.model.envelope import solve_envelope
+from lucontrol_env.model.trim import short_period, solve_trim
 
 
 def _trim(args: argparse.Namespace) -> int:
-    from lucontrol_env.model.airframe import load_airframe
-    from lucontrol_env.model.trim import short_period, solve_trim
-
     if not (0.0 <= args.altitude_ft <= 80000.0):
         raise ValueError(f"--altitude-ft must be within [0, 80000]; got {args.altitude_ft:g}")
     if not (0.05 <= args.mach <= 2.5):
@@ -43,9 +43,6 @@ def envelope_summary() -> dict:
         Mach and its altitude on military power), ``sea_level_max_level_mach``, and both envelopes
         per altitude.
     """
-    from lucontrol_env.model.airframe import load_airframe
-    from lucontrol_env.model.envelope import solve_envelope
-
     airframe = load_airframe()
     full = solve_envelope(airframe)
     military = solve_envelope(

@@ -8,21 +8,20 @@ import json
 import os
 from pathlib import Path
 
+from benchmarks.cli._backend import add_backend_arguments, check_local
+from benchmarks.cli._output import check_output_dir, output_set
+from benchmarks.distributed import ray_monte_carlo
+from benchmarks.monte_carlo import POLICIES, batched_monte_carlo, plot_monte_carlo, summary_line
+from lucontrol_env.io import atomic_write_text, print_json
+
 
 def _montecarlo(args: argparse.Namespace) -> int:
-    from benchmarks.cli._backend import check_local
-    from benchmarks.cli._output import check_output_dir, output_set
-    from benchmarks.monte_carlo import batched_monte_carlo, plot_monte_carlo, summary_line
-    from lucontrol_env.io import atomic_write_text, print_json
-
     if not 0 <= args.seed < 2**32:
         raise ValueError(f"--seed must be within [0, 2**32); got {args.seed}")
     if args.backend == "local":
         check_memory(args.n)
     out = check_output_dir(args.out, "--out", "monte_carlo.json") if args.out is not None else None
     if args.backend == "ray":
-        from benchmarks.distributed import ray_monte_carlo
-
         result = ray_monte_carlo(
             args.n, args.policy, args.seed, address=args.address, shard_size=args.shard_size,
             progress=not args.json, per_flight=args.out is not None,
@@ -92,9 +91,6 @@ def _positive_int(text: str) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``montecarlo``."""
-    from benchmarks.cli._backend import add_backend_arguments
-    from benchmarks.monte_carlo import POLICIES
-
     p = sub.add_parser(
         "montecarlo",
         help="N randomised climbs of a Lu controller in one batched env (paper's ranges)",

@@ -7,6 +7,13 @@ import argparse
 import sys
 from pathlib import Path
 
+import lucontrol_env
+from benchmarks.cli import train as train_command
+from benchmarks.cli._backend import add_backend_arguments, check_local
+from benchmarks.leaderboard.config import SUITE_ORDER
+from benchmarks.sweep import SweepConfig, parse_seeds, run_sweep, summary_lines
+from lucontrol_env.io import print_json
+
 
 def _parse_grid(items: list[str]) -> dict:
     import yaml
@@ -25,12 +32,6 @@ def _parse_grid(items: list[str]) -> dict:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    import lucontrol_env
-    from benchmarks.cli import train as train_command
-    from benchmarks.cli._backend import check_local
-    from benchmarks.sweep import SweepConfig, parse_seeds, run_sweep, summary_lines
-    from lucontrol_env.io import print_json
-
     if args.backend == "local":
         check_local(args)
     if args.env not in lucontrol_env.ENV_IDS:
@@ -98,9 +99,6 @@ def _positive_int(text: str) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``sweep``."""
-    from benchmarks.cli._backend import add_backend_arguments
-    from benchmarks.leaderboard.config import SUITE_ORDER
-
     p = sub.add_parser(
         "sweep",
         help="train algorithms x seeds as Ray Tune trials, resumable; seed statistics on the suites",

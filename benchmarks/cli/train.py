@@ -5,6 +5,11 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+import lucontrol_env
+from baselines.rl.config import ALGOS, TrainConfig, config_field_docs
+from benchmarks.cli._common import MIN_CLI_CONTROL_DT_S
+from benchmarks.cli._output import check_file_path
+
 
 def _hp_value(value: Any) -> Any:
     """A YAML value, with the numbers YAML 1.1 reads as text (``1e-4``, ``nan``) as floats."""
@@ -76,11 +81,7 @@ def _train(args: argparse.Namespace) -> int:
         raise ImportError("training needs the RL extra: pip install 'lucontrol[rl]'") from exc
     from pathlib import Path
 
-    import lucontrol_env
-    from baselines.rl.config import TrainConfig
     from baselines.rl.train import train
-    from benchmarks.cli._common import MIN_CLI_CONTROL_DT_S
-    from benchmarks.cli._output import check_file_path
 
     for env_id in args.env.split(","):
         if env_id.strip() not in lucontrol_env.ENV_IDS:
@@ -126,8 +127,6 @@ def _train(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``train``."""
-    from baselines.rl.config import ALGOS, TrainConfig, config_field_docs
-
     docs = config_field_docs()
     d = TrainConfig()
     p = sub.add_parser(

@@ -31,7 +31,18 @@ from typing import Any
 
 import numpy as np
 
+import lucontrol_env  # noqa: F401  (registers the ids)
+from baselines.lu import make_controller
+from baselines.registry import make_policy
+from benchmarks.worker_pool import worker_pool
+from lucontrol_env.envs import LuFlightEnv
+from lucontrol_env.envs.rollout import fly
+from lucontrol_env.model.airframe import load_airframe
+from lucontrol_env.model.atmosphere import speed_of_sound_fps
+from lucontrol_env.model.integrate import simulate
+from lucontrol_env.model.trim import solve_trim
 from lucontrol_env.sim.kernel import GROUND_ALTITUDE_FT
+from lucontrol_env.tasks.climb_data import load_climb_reference, tabulate
 from lucontrol_env.tasks.suites import SUITES, TABLE1_CONTROLLER_II, Case
 
 PAPER_NUMBERS_FILE = Path(__file__).resolve().parent / "paper_numbers.json"
@@ -103,8 +114,6 @@ def load_paper_numbers() -> dict[str, Any]:
 def climb_available() -> tuple[bool, str]:
     """Whether ``LuClimb-v0``'s reference loads, and why not."""
     try:
-        from lucontrol_env.tasks.climb_data import load_climb_reference
-
         load_climb_reference()
     except Exception as exc:  # noqa: BLE001 - any failure means the climb cannot be flown
         return False, f"{type(exc).__name__}: {exc}"
@@ -120,12 +129,6 @@ def model_flight_reference(duration_s: float = 60.0, dt_s: float = 0.01, seed: i
     (:func:`lucontrol_env.tasks.climb_data.tabulate`: ``s_dot = f(s, u*)``, ``s_ddot`` of the kinematic
     states in closed form). Zero initial error on it must give near-zero tracking error.
     """
-    from lucontrol_env.model.airframe import load_airframe
-    from lucontrol_env.model.atmosphere import speed_of_sound_fps
-    from lucontrol_env.model.integrate import simulate
-    from lucontrol_env.model.trim import solve_trim
-    from lucontrol_env.tasks.climb_data import tabulate
-
     airframe = load_airframe()
     trim = solve_trim(airframe, 20000.0, 0.7)
     deg = np.pi / 180.0
@@ -150,11 +153,7 @@ def model_flight_reference(duration_s: float = 60.0, dt_s: float = 0.01, seed: i
 def _make_env(job: Job):
     import gymnasium as gym
 
-    import lucontrol_env  # noqa: F401  (registers the ids)
-
     if job.case.env_id == MODEL_FLIGHT_ENV:
-        from lucontrol_env.envs import LuFlightEnv
-
         return LuFlightEnv(
             model_flight_reference(),
             control_dt_s=job.control_dt_s,
@@ -172,16 +171,11 @@ def _make_env(job: Job):
 def run_job(job: Job) -> dict[str, Any]:
     """Fly one job (top-level so spawned workers can import it). Never raises: an error is
     returned in the result as ``error``."""
-    from baselines.registry import make_policy
-    from lucontrol_env.envs.rollout import fly
-
     start = time.perf_counter()
     try:
         env = _make_env(job)
         env_id = job.case.env_id if job.case.env_id != MODEL_FLIGHT_ENV else "LuClimb-v0"
         if job.policy_kwargs:
-            from baselines.lu import make_controller
-
             policy = make_controller(job.policy, env_id, env, **dict(job.policy_kwargs))
         else:
             policy = make_policy(job.policy, env_id, env)
@@ -294,8 +288,6 @@ def run_jobs(jobs: list[Job], workers: int, progress: bool = True) -> list[dict[
             results[job.key] = _run_one(job)
             bar.update(1)
     else:
-        from benchmarks.worker_pool import worker_pool
-
         with worker_pool(workers, env={"NUMBA_NUM_THREADS": "1"}) as pool:
             futures = {pool.submit(_run_one, job): job for job in jobs}
             for fut in as_completed(futures):

@@ -27,6 +27,17 @@ from typing import Any
 
 import numpy as np
 
+import lucontrol_env  # noqa: F401
+from baselines.lu import LuControllerIII
+from baselines.plotting import _pyplot
+from baselines.registry import make_policy
+from lucontrol_env.envs.rollout import fly
+from lucontrol_env.io import atomic_write_bytes, atomic_write_text, to_jsonable
+from lucontrol_env.model.airframe import load_airframe
+from lucontrol_env.model.dynamics import state_derivative_nominal
+from lucontrol_env.model.integrate import simulate
+from lucontrol_env.model.trim import solve_trim
+
 _DEG = np.pi / 180.0
 #: Trim points of the step-response table: the Challenge points and two more.
 STEP_POINTS: tuple[tuple[str, float, float], ...] = (
@@ -56,11 +67,6 @@ GENTLE_TASKS: dict[str, dict[str, float]] = {
 
 def step_response(altitude_ft: float, mach: float, step_deg: float = 1.0) -> dict[str, Any]:
     """The altitude response to a stabilator step from trim, and law III's view of it."""
-    from lucontrol_env.model.airframe import load_airframe
-    from lucontrol_env.model.dynamics import state_derivative_nominal
-    from lucontrol_env.model.integrate import simulate
-    from lucontrol_env.model.trim import solve_trim
-
     airframe = load_airframe()
     trim = solve_trim(airframe, altitude_ft, mach)
     x0 = np.asarray(trim.state(), dtype=float)
@@ -94,8 +100,6 @@ def step_response(altitude_ft: float, mach: float, step_deg: float = 1.0) -> dic
 
 
 def _policies(include_nmpc: bool) -> dict[str, Any]:
-    from baselines.lu import LuControllerIII
-
     out: dict[str, Any] = {
         "trim-hold": "trim-hold",
         "lu1": "lu1",
@@ -116,10 +120,6 @@ def _policies(include_nmpc: bool) -> dict[str, Any]:
 def fly_gentle(include_nmpc: bool = True) -> dict[str, Any]:
     """Every policy of :func:`_policies` on every gentle task; metrics and altitude histories."""
     import gymnasium as gym
-
-    import lucontrol_env  # noqa: F401
-    from baselines.registry import make_policy
-    from lucontrol_env.envs.rollout import fly
 
     results: dict[str, Any] = {}
     for task, args in GENTLE_TASKS.items():
@@ -160,9 +160,6 @@ def _fmt(x: float | None, digits: int = 1) -> str:
 
 def write_figure(steps: list[dict[str, Any]], flights: dict[str, Any], path: Path) -> Path:
     """The step response beside law III's prediction, and the first gentle task's flights."""
-    from baselines.plotting import _pyplot
-    from lucontrol_env.io import atomic_write_bytes
-
     plt = _pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(12, 4))
     s0 = steps[0]
@@ -280,9 +277,6 @@ def write_report(
     steps: list[dict[str, Any]], flights: dict[str, Any], out_dir: Path, command: str
 ) -> list[Path]:
     """Markdown, JSON and the figure into ``out_dir``."""
-    from lucontrol_env.io import atomic_write_text, to_jsonable
-    from lucontrol_env.model.airframe import load_airframe
-
     png = write_figure(steps, flights, out_dir / "lu3_diagnosis.png")
     lines = [
         "# Why controller III moves altitude the wrong way",

@@ -11,6 +11,7 @@ from benchmarks.reproduction.cells import (
     fmt_paper,
     per_controller_text,
 )
+from benchmarks.reproduction.lu3_diagnosis import report_lines
 from lucontrol_env.sim.kernel import GROUND_ALTITUDE_FT
 
 _HOLDS = {True: "**holds**", False: "**does not hold**", None: "not evaluated"}
@@ -171,8 +172,6 @@ def render_markdown(repro, idx: dict, data: dict[str, Any]) -> str:
            f"in {q['same']}.", ""]  # fmt: skip
     diag = getattr(repro, "lu3_diagnosis", None)
     if diag is not None:
-        from benchmarks.reproduction.lu3_diagnosis import report_lines
-
         md += ["## Beyond the paper: why III moves altitude the wrong way on gentle tasks", "",
                "Point-to-point tasks of the Challenge kind whose climb-rate demand is far inside the "
                "aircraft's ability (`benchmarks/lu3_diagnosis.py`; the paper's setup above is "

@@ -9,6 +9,10 @@ from typing import Any
 
 import numpy as np
 
+import lucontrol_env  # noqa: F401
+from baselines.lu_model import W_G0, W_G1, new_work, prepare_terms
+from baselines.paper_figures import plot_point_to_point
+from baselines.plotting import plot_flights
 from benchmarks.reproduction.cells import (
     NEAR_ZERO_FT,
     POLICY_LABEL,
@@ -16,6 +20,10 @@ from benchmarks.reproduction.cells import (
     per_controller_text,
 )
 from benchmarks.reproduction.flights import DELTA_TRACE_S
+from benchmarks.reproduction.lu3_diagnosis import public, write_figure
+from benchmarks.reproduction.markdown import DIAGNOSIS_FIGURE, render_markdown
+from lucontrol_env.io import atomic_write_text, to_jsonable
+from lucontrol_env.model.dynamics import state_derivative_nominal
 from lucontrol_env.sim.kernel import GROUND_ALTITUDE_FT
 from lucontrol_env.tasks.suites import TABLE1_CONTROLLER_II
 
@@ -174,10 +182,6 @@ def _worst_text(w: dict[str, Any]) -> str:
 def challenge_physics(task: int) -> dict[str, float]:
     """What each Eq. 37 reference asks of the model at its start, from the nominal model."""
     import gymnasium as gym
-
-    import lucontrol_env  # noqa: F401
-    from baselines.lu_model import W_G0, W_G1, new_work, prepare_terms
-    from lucontrol_env.model.dynamics import state_derivative_nominal
 
     env = gym.make(f"LuChallenge{task}-v0")
     obs, _ = env.reset(seed=0)
@@ -338,9 +342,6 @@ def _qp_summary(results: list[dict]) -> dict[str, Any]:
 
 
 def _figures(repro, idx: dict, out: Path) -> list[str]:
-    from baselines.paper_figures import plot_point_to_point
-    from baselines.plotting import plot_flights
-
     written = []
 
     def rec(sec, name, pol):
@@ -399,9 +400,6 @@ def _figures(repro, idx: dict, out: Path) -> list[str]:
 
 def write_report(repro, out: Path) -> dict[str, Any]:
     """Write ``REPRODUCTION.md``, ``reproduction.json`` and the figures; return the JSON dict."""
-    from benchmarks.reproduction.markdown import render_markdown
-    from lucontrol_env.io import atomic_write_text, to_jsonable
-
     out.mkdir(parents=True, exist_ok=True)
     idx = _index(repro.results)
     halving = halving_check(repro.results)
@@ -411,9 +409,6 @@ def write_report(repro, out: Path) -> dict[str, Any]:
     diag = getattr(repro, "lu3_diagnosis", None)
     diagnosis = None
     if diag is not None:
-        from benchmarks.reproduction.lu3_diagnosis import public, write_figure
-        from benchmarks.reproduction.markdown import DIAGNOSIS_FIGURE
-
         write_figure(*diag, out / DIAGNOSIS_FIGURE)
         figures.append(DIAGNOSIS_FIGURE)
         diagnosis = public(*diag)
