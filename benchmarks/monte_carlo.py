@@ -136,7 +136,7 @@ def plot_monte_carlo(result: dict[str, Any], path: str) -> None:
     fig, ax = plt.subplots(figsize=(7, 4))
     if e_bar.size:
         lo, hi = max(e_bar.min(), 1e-3), max(e_bar.max(), 1e-2)
-        ax.hist(e_bar, bins=np.geomspace(lo, hi * 1.001, 40), color="tab:blue")
+        ax.hist(e_bar, bins=np.geomspace(lo, hi * 1.001, 40).tolist(), color="tab:blue")
         ax.set_xscale("log")
         for q, style in ((50, "--"), (95, ":")):
             v = np.percentile(e_bar, q)

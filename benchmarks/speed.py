@@ -22,7 +22,7 @@ import time
 import tracemalloc
 from collections.abc import Callable
 from functools import partial
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -52,8 +52,9 @@ def default_env_id() -> str:
 def steps_per_second(env: gym.Env, seconds: float, seed: int = 0) -> float:
     """Random-action steps per second of ``env`` over about ``seconds`` of wall time."""
     rng = np.random.default_rng(seed)
-    actions = rng.uniform(-1.0, 1.0, size=(4096,) + env.action_space.shape).astype(np.float32)
-    high = env.action_space.high
+    space = cast(gym.spaces.Box, env.action_space)
+    actions = rng.uniform(-1.0, 1.0, size=(4096, *space.shape)).astype(np.float32)
+    high = space.high
     actions *= high
     env.reset(seed=seed)
     for i in range(200):  # warm-up (compilation, caches)

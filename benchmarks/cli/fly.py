@@ -3,19 +3,26 @@
 from __future__ import annotations
 
 import argparse
+from typing import cast
+
+import gymnasium as gym
 
 import lucontrol_env
 from baselines.plotting import plot_flights
 from baselines.registry import make_policy
 from benchmarks.cli._common import add_scenario_arguments, print_human, scenario_kwargs
 from benchmarks.cli._output import check_figure_path
+from lucontrol_env.envs.flight_env import LuFlightEnv
 from lucontrol_env.envs.rollout import fly
 from lucontrol_env.io import print_json
 
 
-def _fly(args: argparse.Namespace) -> int:
-    import gymnasium as gym
+def _base(env: gym.Env) -> LuFlightEnv:
+    """The Lu env under ``gym.make``'s wrappers."""
+    return cast(LuFlightEnv, env.unwrapped)
 
+
+def _fly(args: argparse.Namespace) -> int:
     if args.env_id not in lucontrol_env.ENV_IDS:
         raise ValueError(
             f"unknown env {args.env_id!r}; allowed: {', '.join(lucontrol_env.ENV_IDS)}"
@@ -31,7 +38,7 @@ def _fly(args: argparse.Namespace) -> int:
         # A policy flies at its own control interval (an agent at the one it was trained at)
         # unless --control-dt-s says otherwise.
         own_dt = getattr(policy, "control_dt_s", None)
-        if "control_dt_s" not in kwargs and own_dt and own_dt != env.unwrapped.control_dt_s:
+        if "control_dt_s" not in kwargs and own_dt and own_dt != _base(env).control_dt_s:
             env = gym.make(args.env_id, **kwargs, control_dt_s=float(own_dt))
             policy = make_policy(args.policy, args.env_id, env)
     except TypeError as exc:
@@ -41,11 +48,11 @@ def _fly(args: argparse.Namespace) -> int:
         "env_id": args.env_id,
         "policy": args.policy,
         "seed": args.seed,
-        "control_dt_s": env.unwrapped.control_dt_s,
+        "control_dt_s": _base(env).control_dt_s,
         **record.metrics,
     }
     if args.plot:
-        base = env.unwrapped
+        base = _base(env)
         offsets = {k: v for k, v in base._episode_perturbation.as_dict().items() if v}
         scenario = (
             f"perturbation {offsets or 'none'}, wind {'paper' if base._episode_wind.kind else 'none'}, "
@@ -54,7 +61,7 @@ def _fly(args: argparse.Namespace) -> int:
         plot_flights(
             [record], [args.policy], args.plot,
             title=f"{args.env_id}, {args.policy}, control interval {base.control_dt_s:g} s",
-            control_limits=(base._lower, base._upper), scenario=scenario,
+            control_limits=(list(base._lower), list(base._upper)), scenario=scenario,
         )  # fmt: skip
         out["plot"] = str(args.plot)
     if args.json:

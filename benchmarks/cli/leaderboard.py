@@ -35,8 +35,7 @@ def _leaderboard(args: argparse.Namespace) -> int:
     _check_specs(entries)
     cfg = LeaderboardConfig(
         entries=tuple(entries),
-        suites=tuple(args.suites) if args.suites else LeaderboardConfig.__dataclass_fields__[
-            "suites"].default,
+        suites=tuple(args.suites) if args.suites else SUITE_ORDER,
         mc_n=args.mc_n,
         seed=args.seed,
         workers=args.workers,

@@ -92,7 +92,7 @@ def headline(result: dict[str, Any]) -> dict[str, Any]:
     if ref is None or not learned:
         return {}
     best = by_name[learned[0]]
-    rows = {}
+    rows: dict[str, dict[str, Any] | None] = {}
     for suite_name in result["config"]["suites"]:
         a, b = best["suites"][suite_name], ref["suites"][suite_name]
         if a["status"] != "ok" or b["status"] != "ok":
@@ -133,7 +133,7 @@ def seed_groups(result: dict[str, Any]) -> dict[str, Any]:
     for group, members in sorted(groups.items()):
         if len(members) < 2:
             continue
-        rows = {}
+        rows: dict[str, dict[str, float] | None] = {}
         for suite_name in result["config"]["suites"]:
             vals = [m["suites"][suite_name] for m in members]
             if any(v["status"] != "ok" for v in vals):

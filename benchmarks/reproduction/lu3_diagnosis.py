@@ -127,7 +127,8 @@ def fly_gentle(include_nmpc: bool = True) -> dict[str, Any]:
         dh = args["hf_ft"] - args["h0_ft"]
         for label, spec in _policies(include_nmpc).items():
             dt = 0.1 if spec == "nmpc" else 0.02
-            env = gym.make("LuPointToPoint-v0", control_dt_s=dt, **args)
+            kwargs: dict[str, Any] = {"control_dt_s": dt, **args}
+            env = gym.make("LuPointToPoint-v0", **kwargs)
             policy = (
                 make_policy(spec, "LuPointToPoint-v0", env) if isinstance(spec, str) else spec(env)
             )

@@ -176,7 +176,8 @@ def render_markdown(repro, idx: dict, data: dict[str, Any]) -> str:
                "Point-to-point tasks of the Challenge kind whose climb-rate demand is far inside the "
                "aircraft's ability (`benchmarks/lu3_diagnosis.py`; the paper's setup above is "
                "unchanged). The variant `lu3-gamma` is shipped as its own policy.", ""]  # fmt: skip
-        md += report_lines(*diag, figure=DIAGNOSIS_FIGURE, level=3)
+        steps, gentle = diag
+        md += report_lines(steps, gentle, figure=DIAGNOSIS_FIGURE, level=3)
     zero = [(n, pol) for (sec, n, pol) in idx if sec == "zero-error"]
     if zero:
         md += ["## Zero initial error", "",

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import json
 import platform
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeGuard, cast
 
 import numpy as np
 
@@ -22,6 +23,7 @@ from benchmarks.reproduction.cells import (
 from benchmarks.reproduction.flights import DELTA_TRACE_S
 from benchmarks.reproduction.lu3_diagnosis import public, write_figure
 from benchmarks.reproduction.markdown import DIAGNOSIS_FIGURE, render_markdown
+from lucontrol_env.envs.flight_env import LuFlightEnv
 from lucontrol_env.io import atomic_write_text, to_jsonable
 from lucontrol_env.model.dynamics import state_derivative_nominal
 from lucontrol_env.sim.kernel import GROUND_ALTITUDE_FT
@@ -42,11 +44,11 @@ def _index(results: list[dict]) -> dict[tuple[str, str, str], dict]:
     return out
 
 
-def _ok(r: dict | None) -> bool:
+def _ok(r: dict | None) -> TypeGuard[dict]:
     return r is not None and "error" not in r
 
 
-def _flown_by_both(idx: dict, cases: list[str], a: str, b: str) -> list[str]:
+def _flown_by_both(idx: dict, cases: Sequence[str], a: str, b: str) -> list[str]:
     """The comparison cases both policies ``a`` and ``b`` were flown on (crashes included)."""
     return [
         n
@@ -185,7 +187,7 @@ def challenge_physics(task: int) -> dict[str, float]:
 
     env = gym.make(f"LuChallenge{task}-v0")
     obs, _ = env.reset(seed=0)
-    base = env.unwrapped
+    base = cast(LuFlightEnv, env.unwrapped)
     ref = base.reference
     s, sd, _ = ref.at(0.0)
     x = base.state
@@ -319,7 +321,7 @@ def _claims(repro, idx: dict, halving: dict) -> list[dict[str, Any]]:
 
 
 def _qp_summary(results: list[dict]) -> dict[str, Any]:
-    pairs = {}
+    pairs: dict[tuple[str, str], dict[str, dict]] = {}
     for r in results:
         j = r["job"]
         if j.section in ("halved", "sensitivity") or j.policy not in ("lu3", "lu3-qp"):
@@ -409,9 +411,10 @@ def write_report(repro, out: Path) -> dict[str, Any]:
     diag = getattr(repro, "lu3_diagnosis", None)
     diagnosis = None
     if diag is not None:
-        write_figure(*diag, out / DIAGNOSIS_FIGURE)
+        steps, gentle = diag
+        write_figure(steps, gentle, out / DIAGNOSIS_FIGURE)
         figures.append(DIAGNOSIS_FIGURE)
-        diagnosis = public(*diag)
+        diagnosis = public(steps, gentle)
     flights = []
     for r in repro.results:
         j = r["job"]
