@@ -124,10 +124,8 @@ def compute_bounds(
             prev = json.loads(out_path.read_text())
         except ValueError:
             prev = {}
-        same = prev.get("tables_sha256") == sha and _options(prev.get("command", "")) == _options(
-            command
-        )
-        if same:
+        same_settings = _options(prev.get("command", "")) == _options(command)
+        if prev.get("tables_sha256") == sha and same_settings:
             old = {t["name"]: t for t in prev.get("tasks", []) if "oracle" in t}
     done: list[dict[str, Any]] = []
     for task in tasks:
