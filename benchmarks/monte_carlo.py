@@ -1,6 +1,7 @@
 """A batched Monte-Carlo robustness study: N climbs of one controller in one vector env.
 
-All N aircraft fly at once in :class:`~lucontrol_env.envs.vector_env.LuVectorEnv`, each from its own random
+All N aircraft fly at once in :class:`~lucontrol_env.envs.vector_env.LuVectorEnv`
+(:func:`benchmarks.flying.fly_batch`), each from its own random
 start drawn by the env's domain randomisation over the paper's ranges
 (:data:`lucontrol_env.tasks.scenarios.PAPER_RANDOMISATION`: V +-80 ft/s, alpha and theta +-5 deg,
 q +-8 deg/s, h 0..1000 ft, the paper's wind with probability 1/2, aero scale 0.7-1.3), and the
@@ -16,12 +17,13 @@ percentile, worst over finished flights) and the failure rate (crash or envelope
 
 from __future__ import annotations
 
-import time
 from typing import Any
 
 import numpy as np
+from tqdm import tqdm
 
 from baselines.lu import make_controller
+from benchmarks.flying import fly_batch
 from lucontrol_env.envs.vector_env import make_vector_env
 from lucontrol_env.io import atomic_write_bytes
 
@@ -51,36 +53,17 @@ def batched_monte_carlo(
         raise ValueError(f"policy must be one of {', '.join(POLICIES)}; got {policy!r}")
     venv = make_vector_env(int(n), env_id=env_id, randomisation="paper")
     controller = make_controller(policy, env_id, venv.template)
-    obs, _ = venv.reset(seed=seed)
-    n_steps = int(venv.template.max_episode_steps)
-    e_bar = np.full(n, np.nan)
-    e_max = np.full(n, np.nan)
-    failed = np.zeros(n, dtype=bool)
-    ended = np.zeros(n, dtype=bool)
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=n, desc=f"monte carlo {policy}", unit="flight")
-    start = time.perf_counter()
-    steps = 0
-    while not ended.all():
-        actions, _ = controller.predict(obs, deterministic=True)
-        obs, _, terminated, truncated, _ = venv.step(actions)
-        steps += 1
-        new = (terminated | truncated) & ~ended
-        for i in np.flatnonzero(new):
-            summary = venv.episode_summaries[int(i)]
-            e_bar[i], e_max[i] = summary["E_bar_ft"], summary["E_max_ft"]
-            failed[i] = bool(summary["crashed"] or summary["departed"])
-        ended |= new
-        if bar is not None:
-            bar.update(int(new.sum()))
-        if steps > n_steps + 1:
-            raise RuntimeError(f"{int((~ended).sum())} flights did not end in {n_steps} steps")
-    wall_s = time.perf_counter() - start
+    bar = tqdm(total=n, desc=f"monte carlo {policy}", unit="flight") if progress else None
+    flights = fly_batch(
+        controller, venv, [int(seed) + i for i in range(n)], episode_start=False,
+        predict_kwargs={"deterministic": True}, on_end=bar.update if bar is not None else None,
+    )  # fmt: skip
     if bar is not None:
         bar.close()
+    e_bar = np.array([m["E_bar_ft"] for m in flights.metrics], dtype=float)
+    e_max = np.array([m["E_max_ft"] for m in flights.metrics], dtype=float)
+    failed = np.array([bool(m["crashed"] or m["departed"]) for m in flights.metrics])
+    wall_s, steps = flights.fly_s, flights.vector_steps
     out: dict[str, Any] = {
         "policy": policy,
         "env_id": env_id,
