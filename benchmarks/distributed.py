@@ -15,7 +15,7 @@ the driver takes every result as soon as its task finishes, so a finished shard 
 again.
 
 Leaderboard: one task per (entry, suite), flying that pair's chunks exactly as a local worker
-does (:func:`benchmarks.leaderboard.runner._task`); the outputs go through the same
+does (:func:`benchmarks.leaderboard.flights.fly_task`); the outputs go through the same
 :func:`benchmarks.leaderboard.runner.assemble`, so the numbers equal the local ones.
 """
 
@@ -30,6 +30,11 @@ from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
+
+from benchmarks.leaderboard.config import suite_cases
+from benchmarks.leaderboard.flights import fly_task, worker_init
+from benchmarks.leaderboard.runner import assemble, leaderboard_tasks
+from benchmarks.monte_carlo import POLICIES, batched_monte_carlo, flight_statistics
 
 #: The Ray minor version the extra pins and the tests run on.
 RAY_VERSION = "2.60"
@@ -157,8 +162,6 @@ def _monte_carlo_shard(
     """Ray task: flights ``first .. first + count - 1`` of the study (see the module docstring)."""
     import ray
 
-    from benchmarks.monte_carlo import batched_monte_carlo, flight_statistics
-
     _task_threads(ray)
     who = {"shard": index, "pid": os.getpid(), "node": ray.get_runtime_context().get_node_id()}
     _log_attempt(log, event="start", **who)
@@ -214,8 +217,6 @@ def ray_monte_carlo(
         ValueError: As the local study, or a bad ``shard_size`` / ``address``.
         ImportError: Ray is not installed.
     """
-    from benchmarks.monte_carlo import POLICIES, flight_statistics
-
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise ValueError(f"n must be a positive integer; got {n!r}")
     if policy not in POLICIES:
@@ -290,11 +291,9 @@ def _leaderboard_pair(chunks: list[tuple[int, tuple[str, str, str, list[Any]]]])
     """Ray task: every chunk of one (entry, suite), as a local worker flies them."""
     import ray
 
-    from benchmarks.leaderboard.runner import _task, _worker_init
-
     _task_threads(ray)
-    _worker_init()
-    return [(i, _task(t)) for i, t in chunks]
+    worker_init()
+    return [(i, fly_task(t)) for i, t in chunks]
 
 
 def ray_leaderboard(cfg: Any, *, address: str | None = None, progress: bool = True) -> Any:
@@ -305,8 +304,6 @@ def ray_leaderboard(cfg: Any, *, address: str | None = None, progress: bool = Tr
         ValueError: A bad ``address``.
     """
     from tqdm import tqdm
-
-    from benchmarks.leaderboard.runner import assemble, leaderboard_tasks, suite_cases
 
     cases = suite_cases(cfg)
     tasks = leaderboard_tasks(cfg, cases)

@@ -1,6 +1,7 @@
 """A batched Monte-Carlo robustness study: N climbs of one controller in one vector env.
 
-All N aircraft fly at once in :class:`~lucontrol_env.envs.vector_env.LuVectorEnv`, each from its own random
+All N aircraft fly at once in :class:`~lucontrol_env.envs.vector_env.LuVectorEnv`
+(:func:`benchmarks.flying.fly_batch`), each from its own random
 start drawn by the env's domain randomisation over the paper's ranges
 (:data:`lucontrol_env.tasks.scenarios.PAPER_RANDOMISATION`: V +-80 ft/s, alpha and theta +-5 deg,
 q +-8 deg/s, h 0..1000 ft, the paper's wind with probability 1/2, aero scale 0.7-1.3), and the
@@ -9,7 +10,6 @@ is kept (an aircraft that ends early is autoreset and flies on uncounted, so eve
 moves all N)::
 
     lucontrol montecarlo [--n 10000] [--policy lu3] [--seed 0] [--out DIR] [--json]
-    python -m benchmarks.monte_carlo [--n 10000] [--policy lu3] [--seed 0] [--json]
 
 Reported: wall time, flights and aircraft-steps per second, the E_bar distribution (mean, 95th
 percentile, worst over finished flights) and the failure rate (crash or envelope departure).
@@ -17,12 +17,16 @@ percentile, worst over finished flights) and the failure rate (crash or envelope
 
 from __future__ import annotations
 
-import argparse
-import json
-import time
 from typing import Any
 
 import numpy as np
+from tqdm import tqdm
+
+from baselines.lu import make_controller
+from benchmarks.flying import fly_batch
+from lucontrol_env.envs.config import DEFAULT_CONTROL_DT_S
+from lucontrol_env.envs.vector_env import make_vector_env
+from lucontrol_env.io import atomic_write_bytes
 
 #: Batched policies this study accepts (their ``predict`` takes an (N, 40) observation batch).
 POLICIES = ("lu1", "lu2", "lu3", "lu3-qp")
@@ -44,45 +48,23 @@ def batched_monte_carlo(
     Raises:
         ValueError: if ``n`` is not a positive integer or ``policy`` is not a Lu controller.
     """
-    from baselines.lu import make_controller
-    from lucontrol_env.envs.vector_env import make_vector_env
-
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise ValueError(f"n must be a positive integer; got {n!r}")
     if policy not in POLICIES:
         raise ValueError(f"policy must be one of {', '.join(POLICIES)}; got {policy!r}")
     venv = make_vector_env(int(n), env_id=env_id, randomisation="paper")
     controller = make_controller(policy, env_id, venv)
-    obs, _ = venv.reset(seed=seed)
-    n_steps = int(venv.max_episode_steps)
-    e_bar = np.full(n, np.nan)
-    e_max = np.full(n, np.nan)
-    failed = np.zeros(n, dtype=bool)
-    ended = np.zeros(n, dtype=bool)
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=n, desc=f"monte carlo {policy}", unit="flight")
-    start = time.perf_counter()
-    steps = 0
-    while not ended.all():
-        actions, _ = controller.predict(obs, deterministic=True)
-        obs, _, terminated, truncated, _ = venv.step(actions)
-        steps += 1
-        new = (terminated | truncated) & ~ended
-        for i in np.flatnonzero(new):
-            summary = venv.episode_summaries[int(i)]
-            e_bar[i], e_max[i] = summary["E_bar_ft"], summary["E_max_ft"]
-            failed[i] = bool(summary["crashed"] or summary["departed"])
-        ended |= new
-        if bar is not None:
-            bar.update(int(new.sum()))
-        if steps > n_steps + 1:
-            raise RuntimeError(f"{int((~ended).sum())} flights did not end in {n_steps} steps")
-    wall_s = time.perf_counter() - start
+    bar = tqdm(total=n, desc=f"monte carlo {policy}", unit="flight") if progress else None
+    flights = fly_batch(
+        controller, venv, [int(seed) + i for i in range(n)], episode_start=False,
+        predict_kwargs={"deterministic": True}, on_end=bar.update if bar is not None else None,
+    )  # fmt: skip
     if bar is not None:
         bar.close()
+    e_bar = np.array([m["E_bar_ft"] for m in flights.metrics], dtype=float)
+    e_max = np.array([m["E_max_ft"] for m in flights.metrics], dtype=float)
+    failed = np.array([bool(m["crashed"] or m["departed"]) for m in flights.metrics])
+    wall_s, steps = flights.fly_s, flights.vector_steps
     out: dict[str, Any] = {
         "policy": policy,
         "env_id": env_id,
@@ -133,14 +115,12 @@ def plot_monte_carlo(result: dict[str, Any], path: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from lucontrol_env.io import atomic_write_bytes
-
     f = result["flights"]
     e_bar = np.asarray(f["E_bar_ft"], dtype=float)[~np.asarray(f["failed"], dtype=bool)]
     fig, ax = plt.subplots(figsize=(7, 4))
     if e_bar.size:
         lo, hi = max(e_bar.min(), 1e-3), max(e_bar.max(), 1e-2)
-        ax.hist(e_bar, bins=np.geomspace(lo, hi * 1.001, 40), color="tab:blue")
+        ax.hist(e_bar, bins=np.geomspace(lo, hi * 1.001, 40).tolist(), color="tab:blue")
         ax.set_xscale("log")
         for q, style in ((50, "--"), (95, ":")):
             v = np.percentile(e_bar, q)
@@ -159,18 +139,6 @@ def plot_monte_carlo(result: dict[str, Any], path: str) -> None:
     atomic_write_bytes(path, buf.getvalue())
 
 
-def main(argv: list[str] | None = None) -> None:
-    """Command line: prints a summary line (or JSON)."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--n", type=int, default=10_000, help="flights (default 10,000)")
-    parser.add_argument("--policy", default="lu3", choices=POLICIES)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    args = parser.parse_args(argv)
-    out = batched_monte_carlo(args.n, args.policy, args.seed, progress=not args.json)
-    print(json.dumps(out, indent=2) if args.json else summary_line(out))
-
-
 def summary_line(result: dict[str, Any]) -> str:
     """One line of a :func:`batched_monte_carlo` result for people (n/a if every flight failed)."""
 
@@ -179,13 +147,9 @@ def summary_line(result: dict[str, Any]) -> str:
 
     return (
         f"{result['n_flights']:,} {result['policy']} flights of {result.get('env_id', '?')} "
-        f"at {result.get('control_dt_s', 0.02):g} s (paper randomisation, seed "
+        f"at {result.get('control_dt_s', DEFAULT_CONTROL_DT_S):g} s (paper randomisation, seed "
         f"{result.get('seed', '?')}) in {result['wall_time_s']:.1f} s "
         f"({result['aircraft_steps_per_s']:,.0f} aircraft-steps/s, env and controller): E_bar mean "
         f"{ft('E_bar_mean_ft')}, 95th percentile {ft('E_bar_p95_ft')}, worst "
         f"{ft('E_bar_worst_ft')}; {100 * result['failure_rate']:.1f} % crashed or departed"
     )
-
-
-if __name__ == "__main__":
-    main()

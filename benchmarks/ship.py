@@ -1,6 +1,6 @@
 """Copy a finished training run into ``baselines/pretrained/`` with its metadata and evaluation.
 
-    python -m benchmarks.ship RUN_DIR NAME [--alias A] [--group G]
+    lucontrol ship RUN_DIR NAME [--alias A] [--group G]
 
 writes ``NAME.zip``, ``NAME_vecnormalize.pkl`` (if any) and ``NAME.json``: the run's ``model.json``
 (command, seed, timesteps, wall time, library versions, env kwargs, hyperparameters) plus
@@ -12,7 +12,6 @@ trained on and on ``n_mc`` seeded random combined perturbations of it.
 
 from __future__ import annotations
 
-import argparse
 import json
 import shutil
 from pathlib import Path
@@ -21,14 +20,13 @@ from typing import Any
 import numpy as np
 
 from baselines.pretrained import PRETRAINED_DIR, sb3_env
+from benchmarks.leaderboard.flights import fly_cases
 from lucontrol_env.io import atomic_write_text, to_jsonable
+from lucontrol_env.tasks.suites import Case, monte_carlo
 
 
 def evaluate_shipped(zip_path: Path, env_ids: list[str], n_mc: int, seed: int) -> dict[str, Any]:
     """E_max / E_bar of the shipped model: nominal flight and ``n_mc`` Monte-Carlo flights per env."""
-    from benchmarks.leaderboard.runner import fly_cases
-    from lucontrol_env.tasks.suites import Case, monte_carlo
-
     out: dict[str, Any] = {"n_mc": n_mc, "mc_seed": seed}
     for env_id in env_ids:
         cases = [Case(env_id, "nominal")] + monte_carlo(n_mc, seed, env_id=env_id)
@@ -74,20 +72,3 @@ def ship_run(
     meta["eval"] = evaluate_shipped(zip_path, meta.get("env_ids") or [meta["env_id"]], n_mc, seed)
     atomic_write_text(meta_path, json.dumps(to_jsonable(meta), indent=2))
     return zip_path
-
-
-def main() -> None:
-    """Command line of :func:`ship_run`."""
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("run_dir")
-    p.add_argument("name")
-    p.add_argument("--alias", action="append", default=[])
-    p.add_argument("--group", default=None)
-    p.add_argument("--n-mc", type=int, default=10)
-    args = p.parse_args()
-    path = ship_run(args.run_dir, args.name, tuple(args.alias), args.group, args.n_mc)
-    print(json.dumps(json.loads(path.with_suffix(".json").read_text())["eval"], indent=2))
-
-
-if __name__ == "__main__":
-    main()

@@ -63,6 +63,7 @@ from baselines.rl.wrappers import (
     TrainingRewardWide,
 )
 from baselines.rl.zoo import ZooEntry, import_object, read_entry, split_entry
+from lucontrol_env.envs.config import DEFAULT_CONTROL_DT_S
 from lucontrol_env.envs.sb3_vec import make_sb3_vec_env
 from lucontrol_env.io import atomic_write_bytes, atomic_write_text, to_jsonable
 
@@ -422,7 +423,7 @@ def finish_run(
         "timesteps": steps,
         "wall_time_s": round(wall_time_s, 1),
         "command": train_command(cfg, steps),
-        "control_dt_s": float(entry.env_kwargs.get("control_dt_s", 0.02)),
+        "control_dt_s": float(entry.env_kwargs.get("control_dt_s", DEFAULT_CONTROL_DT_S)),
         "env_kwargs": entry.env_kwargs,
         "normalize": entry.normalize,
         "action_transform": transform,

@@ -1,9 +1,9 @@
 """Reproduction of the paper's experiments: Tables 1-2, Sec. V robustness, Sec. VI tasks.
 
-:func:`run_reproduction` builds the flights (:class:`Job`), flies them on all cores (spawn-safe
-worker :func:`run_job`), repeats each at half the control interval, and hands the results to
-:mod:`benchmarks.reproduction.report`, which writes ``REPRODUCTION.md``, ``reproduction.json`` and
-the figures. The paper's numbers come from ``benchmarks/paper_numbers.json``.
+:func:`benchmarks.reproduction.run.run_reproduction` builds the flights (:class:`Job`), flies them
+on all cores (spawn-safe worker :func:`run_job`), repeats each at half the control interval, and
+hands the results to :mod:`benchmarks.reproduction.report`, which writes ``REPRODUCTION.md``, ``reproduction.json`` and
+the figures. The paper's numbers come from ``benchmarks/reproduction/paper_numbers.json``.
 
 Sections:
 
@@ -23,7 +23,6 @@ Sections:
 from __future__ import annotations
 
 import json
-import os
 import time
 from concurrent.futures import as_completed
 from dataclasses import dataclass, field, replace
@@ -32,7 +31,18 @@ from typing import Any
 
 import numpy as np
 
+import lucontrol_env  # noqa: F401  (registers the ids)
+from baselines.lu import make_controller
+from baselines.registry import make_policy
+from benchmarks.worker_pool import worker_pool
+from lucontrol_env.envs import LuFlightEnv
+from lucontrol_env.envs.rollout import fly
+from lucontrol_env.model.airframe import load_airframe
+from lucontrol_env.model.atmosphere import speed_of_sound_fps
+from lucontrol_env.model.integrate import simulate
+from lucontrol_env.model.trim import solve_trim
 from lucontrol_env.sim.kernel import GROUND_ALTITUDE_FT
+from lucontrol_env.tasks.climb_data import load_climb_reference, tabulate
 from lucontrol_env.tasks.suites import SUITES, TABLE1_CONTROLLER_II, Case
 
 PAPER_NUMBERS_FILE = Path(__file__).resolve().parent / "paper_numbers.json"
@@ -97,15 +107,13 @@ class Job:
 
 
 def load_paper_numbers() -> dict[str, Any]:
-    """The paper's published numbers (``benchmarks/paper_numbers.json``)."""
+    """The paper's published numbers (``benchmarks/reproduction/paper_numbers.json``)."""
     return json.loads(PAPER_NUMBERS_FILE.read_text())
 
 
 def climb_available() -> tuple[bool, str]:
     """Whether ``LuClimb-v0``'s reference loads, and why not."""
     try:
-        from lucontrol_env.tasks.climb_data import load_climb_reference
-
         load_climb_reference()
     except Exception as exc:  # noqa: BLE001 - any failure means the climb cannot be flown
         return False, f"{type(exc).__name__}: {exc}"
@@ -121,12 +129,6 @@ def model_flight_reference(duration_s: float = 60.0, dt_s: float = 0.01, seed: i
     (:func:`lucontrol_env.tasks.climb_data.tabulate`: ``s_dot = f(s, u*)``, ``s_ddot`` of the kinematic
     states in closed form). Zero initial error on it must give near-zero tracking error.
     """
-    from lucontrol_env.model.airframe import load_airframe
-    from lucontrol_env.model.atmosphere import speed_of_sound_fps
-    from lucontrol_env.model.integrate import simulate
-    from lucontrol_env.model.trim import solve_trim
-    from lucontrol_env.tasks.climb_data import tabulate
-
     airframe = load_airframe()
     trim = solve_trim(airframe, 20000.0, 0.7)
     deg = np.pi / 180.0
@@ -151,11 +153,7 @@ def model_flight_reference(duration_s: float = 60.0, dt_s: float = 0.01, seed: i
 def _make_env(job: Job):
     import gymnasium as gym
 
-    import lucontrol_env  # noqa: F401  (registers the ids)
-
     if job.case.env_id == MODEL_FLIGHT_ENV:
-        from lucontrol_env.envs import LuFlightEnv
-
         return LuFlightEnv(
             model_flight_reference(),
             control_dt_s=job.control_dt_s,
@@ -173,16 +171,11 @@ def _make_env(job: Job):
 def run_job(job: Job) -> dict[str, Any]:
     """Fly one job (top-level so spawned workers can import it). Never raises: an error is
     returned in the result as ``error``."""
-    from baselines.registry import make_policy
-    from lucontrol_env.envs.rollout import fly
-
     start = time.perf_counter()
     try:
         env = _make_env(job)
         env_id = job.case.env_id if job.case.env_id != MODEL_FLIGHT_ENV else "LuClimb-v0"
         if job.policy_kwargs:
-            from baselines.lu import make_controller
-
             policy = make_controller(job.policy, env_id, env, **dict(job.policy_kwargs))
         else:
             policy = make_policy(job.policy, env_id, env)
@@ -295,8 +288,6 @@ def run_jobs(jobs: list[Job], workers: int, progress: bool = True) -> list[dict[
             results[job.key] = _run_one(job)
             bar.update(1)
     else:
-        from benchmarks.worker_pool import worker_pool
-
         with worker_pool(workers, env={"NUMBA_NUM_THREADS": "1"}) as pool:
             futures = {pool.submit(_run_one, job): job for job in jobs}
             for fut in as_completed(futures):
@@ -335,43 +326,6 @@ class Reproduction:
     lu3_diagnosis: tuple[list[dict[str, Any]], dict[str, Any]] | None = None
 
 
-def run_reproduction(
-    out_dir: str | Path,
-    quick: bool = False,
-    workers: int | None = None,
-    progress: bool = True,
-    control_dt_s: float = CONTROL_DT_S,
-) -> dict[str, Any]:
-    """Fly everything, write ``REPRODUCTION.md``, ``reproduction.json`` and the figures into
-    ``out_dir`` (atomically) and return the JSON summary.
-
-    Raises:
-        ValueError: if ``control_dt_s`` is not in [MIN_CONTROL_DT_S, 0.1] s.
-    """
-    from benchmarks.reproduction.report import write_report
-
-    dt = float(control_dt_s)
-    if not MIN_CONTROL_DT_S <= dt <= 0.1:
-        raise ValueError(
-            f"control_dt_s must be in [{MIN_CONTROL_DT_S:g}, 0.1] s; got {control_dt_s!r}"
-        )
-    start = time.perf_counter()
-    climb_ok, climb_error = climb_available()
-    jobs = build_jobs(quick, climb_ok, dt)
-    n_workers = workers or min(2, os.cpu_count() or 1)
-    results = run_jobs(jobs, n_workers, progress)
-    diagnosis = None
-    if not quick:
-        from benchmarks.reproduction.lu3_diagnosis import diagnose
-
-        diagnosis = diagnose(include_nmpc=False)
-    repro = Reproduction(
-        results, climb_ok, climb_error, quick, time.perf_counter() - start, n_workers, dt,
-        lu3_diagnosis=diagnosis,
-    )  # fmt: skip
-    return write_report(repro, Path(out_dir))
-
-
 __all__ = [
     "TABLE1_CONTROLLER_II",
     "Job",
@@ -380,5 +334,4 @@ __all__ = [
     "model_flight_reference",
     "run_job",
     "run_jobs",
-    "run_reproduction",
 ]

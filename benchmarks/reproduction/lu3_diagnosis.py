@@ -1,7 +1,7 @@
 """Why controller III moves altitude the wrong way on gentle point-to-point tasks: numbers, a
 figure and ``docs/lu3_diagnosis.md``.
 
-    python -m benchmarks.reproduction.lu3_diagnosis [--out docs] [--no-nmpc]
+    lucontrol report lu3-diagnosis [--out docs] [--no-nmpc]
 
 Two parts:
 
@@ -20,14 +20,23 @@ Two parts:
 
 from __future__ import annotations
 
-import argparse
 import io
 import json
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+import lucontrol_env  # noqa: F401
+from baselines.lu import LuControllerIII
+from baselines.registry import make_policy
+from lucontrol_env.envs.rollout import fly
+from lucontrol_env.figures import pyplot as _pyplot
+from lucontrol_env.io import atomic_write_bytes, atomic_write_text, to_jsonable
+from lucontrol_env.model.airframe import load_airframe
+from lucontrol_env.model.dynamics import state_derivative_nominal
+from lucontrol_env.model.integrate import simulate
+from lucontrol_env.model.trim import solve_trim
 
 _DEG = np.pi / 180.0
 #: Trim points of the step-response table: the Challenge points and two more.
@@ -58,11 +67,6 @@ GENTLE_TASKS: dict[str, dict[str, float]] = {
 
 def step_response(altitude_ft: float, mach: float, step_deg: float = 1.0) -> dict[str, Any]:
     """The altitude response to a stabilator step from trim, and law III's view of it."""
-    from lucontrol_env.model.airframe import load_airframe
-    from lucontrol_env.model.dynamics import state_derivative_nominal
-    from lucontrol_env.model.integrate import simulate
-    from lucontrol_env.model.trim import solve_trim
-
     airframe = load_airframe()
     trim = solve_trim(airframe, altitude_ft, mach)
     x0 = np.asarray(trim.state(), dtype=float)
@@ -96,8 +100,6 @@ def step_response(altitude_ft: float, mach: float, step_deg: float = 1.0) -> dic
 
 
 def _policies(include_nmpc: bool) -> dict[str, Any]:
-    from baselines.lu import LuControllerIII
-
     out: dict[str, Any] = {
         "trim-hold": "trim-hold",
         "lu1": "lu1",
@@ -119,17 +121,14 @@ def fly_gentle(include_nmpc: bool = True) -> dict[str, Any]:
     """Every policy of :func:`_policies` on every gentle task; metrics and altitude histories."""
     import gymnasium as gym
 
-    import lucontrol_env  # noqa: F401
-    from baselines.registry import make_policy
-    from lucontrol_env.envs.rollout import fly
-
     results: dict[str, Any] = {}
     for task, args in GENTLE_TASKS.items():
         rows = {}
         dh = args["hf_ft"] - args["h0_ft"]
         for label, spec in _policies(include_nmpc).items():
             dt = 0.1 if spec == "nmpc" else 0.02
-            env = gym.make("LuPointToPoint-v0", control_dt_s=dt, **args)
+            kwargs: dict[str, Any] = {"control_dt_s": dt, **args}
+            env = gym.make("LuPointToPoint-v0", **kwargs)
             policy = (
                 make_policy(spec, "LuPointToPoint-v0", env) if isinstance(spec, str) else spec(env)
             )
@@ -162,9 +161,6 @@ def _fmt(x: float | None, digits: int = 1) -> str:
 
 def write_figure(steps: list[dict[str, Any]], flights: dict[str, Any], path: Path) -> Path:
     """The step response beside law III's prediction, and the first gentle task's flights."""
-    from baselines.plotting import _pyplot
-    from lucontrol_env.io import atomic_write_bytes
-
     plt = _pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(12, 4))
     s0 = steps[0]
@@ -282,9 +278,6 @@ def write_report(
     steps: list[dict[str, Any]], flights: dict[str, Any], out_dir: Path, command: str
 ) -> list[Path]:
     """Markdown, JSON and the figure into ``out_dir``."""
-    from lucontrol_env.io import atomic_write_text, to_jsonable
-    from lucontrol_env.model.airframe import load_airframe
-
     png = write_figure(steps, flights, out_dir / "lu3_diagnosis.png")
     lines = [
         "# Why controller III moves altitude the wrong way",
@@ -299,23 +292,3 @@ def write_report(
         json.dumps(to_jsonable(public(steps, flights)), indent=1) + "\n",
     )
     return [md, png, js]
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Entry point (see the module docstring)."""
-    p = argparse.ArgumentParser(
-        prog="python -m benchmarks.reproduction.lu3_diagnosis", description=__doc__
-    )
-    p.add_argument("--out", default="docs")
-    p.add_argument("--no-nmpc", action="store_true", help="skip the NMPC flights (slow)")
-    args = p.parse_args(argv)
-    steps, flights = diagnose(include_nmpc=not args.no_nmpc)
-    command = "python -m benchmarks.reproduction.lu3_diagnosis --out " + args.out
-    command += " --no-nmpc" if args.no_nmpc else ""
-    paths = write_report(steps, flights, Path(args.out), command)
-    sys.stderr.write("wrote " + ", ".join(str(x) for x in paths) + "\n")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 from typing import Any
 
-from benchmarks.reproduction.report import (
+from benchmarks.reproduction.cells import (
     NEAR_ZERO_FT,
     POLICY_LABEL,
-    _fmt,
-    _paper,
+    fmt_flight,
+    fmt_paper,
     per_controller_text,
 )
+from benchmarks.reproduction.lu3_diagnosis import report_lines
 from lucontrol_env.sim.kernel import GROUND_ALTITUDE_FT
 
 _HOLDS = {True: "**holds**", False: "**does not hold**", None: "not evaluated"}
@@ -36,7 +37,7 @@ def render_markdown(repro, idx: dict, data: dict[str, Any]) -> str:
         f"{data['wall_time_s']:.0f} s on {repro.workers} processes. Control interval "
         f"{repro.control_dt_s:g} s ({1 / repro.control_dt_s:g} Hz), every flight repeated at half "
         "the interval (check below). E_max / E_bar in ft (Eq. 23); the paper's numbers are from "
-        "`benchmarks/paper_numbers.json`. Our aircraft model is not the paper's (its tables were "
+        "`benchmarks/reproduction/paper_numbers.json`. Our aircraft model is not the paper's (its tables were "
         "never published), so numbers differ; what should carry over are the claims.",
         "",
         "## Claims",
@@ -59,8 +60,8 @@ def render_markdown(repro, idx: dict, data: dict[str, Any]) -> str:
     else:
         rows = []
         for name, d in p["table1"].items():
-            rows.append([name, _paper(d["I"]), _fmt(idx.get(("comparison", name, "lu1"))),
-                         _paper(d["II"]), _fmt(idx.get(("comparison", name, "lu2")))])  # fmt: skip
+            rows.append([name, fmt_paper(d["I"]), fmt_flight(idx.get(("comparison", name, "lu1"))),
+                         fmt_paper(d["II"]), fmt_flight(idx.get(("comparison", name, "lu2")))])  # fmt: skip
         md += ["## Table 1 (controllers I and II)", "",
                "The climbs (zero error, Tables 1-2, robustness) fly with no ground, the paper's "
                "condition (its Table 1 flies a -5 deg theta0 below h = 0); the Challenge tasks and "
@@ -76,18 +77,18 @@ def render_markdown(repro, idx: dict, data: dict[str, Any]) -> str:
                _table(["table", "controller", "paper", "ours", "ours not finished"], frows), ""]  # fmt: skip
         rows = []
         for name, d in p["table2"].items():
-            rows.append([name, _paper(d["III"]), _fmt(idx.get(("comparison", name, "lu3"))),
-                         _fmt(idx.get(("comparison", name, "lu3-qp"))),
-                         _fmt(idx.get(("comparison", name, "lu1"))),
-                         _fmt(idx.get(("comparison", name, "lu2")))])  # fmt: skip
+            rows.append([name, fmt_paper(d["III"]), fmt_flight(idx.get(("comparison", name, "lu3"))),
+                         fmt_flight(idx.get(("comparison", name, "lu3-qp"))),
+                         fmt_flight(idx.get(("comparison", name, "lu1"))),
+                         fmt_flight(idx.get(("comparison", name, "lu2")))])  # fmt: skip
         md += ["## Table 2 (controller III)", "",
                _table(["perturbation", "paper III", "ours III", "ours III-QP", "ours I", "ours II"],
                       rows), ""]  # fmt: skip
         rows = []
         for name, d in p["robustness"].items():
-            rows.append([name, _paper(d["III"]), _fmt(idx.get(("robustness", name, "lu3"))),
-                         _fmt(idx.get(("robustness", name, "lu3-qp"))), d["open-loop"],
-                         _fmt(idx.get(("robustness", name, "open-loop")))])  # fmt: skip
+            rows.append([name, fmt_paper(d["III"]), fmt_flight(idx.get(("robustness", name, "lu3"))),
+                         fmt_flight(idx.get(("robustness", name, "lu3-qp"))), d["open-loop"],
+                         fmt_flight(idx.get(("robustness", name, "open-loop")))])  # fmt: skip
         md += ["## Robustness (Sec. V)", "",
                _table(["case", "paper III", "ours III", "ours III-QP", "paper open loop",
                        "ours open loop"], rows), ""]  # fmt: skip
@@ -171,18 +172,17 @@ def render_markdown(repro, idx: dict, data: dict[str, Any]) -> str:
            f"in {q['same']}.", ""]  # fmt: skip
     diag = getattr(repro, "lu3_diagnosis", None)
     if diag is not None:
-        from benchmarks.reproduction.lu3_diagnosis import report_lines
-
         md += ["## Beyond the paper: why III moves altitude the wrong way on gentle tasks", "",
                "Point-to-point tasks of the Challenge kind whose climb-rate demand is far inside the "
                "aircraft's ability (`benchmarks/lu3_diagnosis.py`; the paper's setup above is "
                "unchanged). The variant `lu3-gamma` is shipped as its own policy.", ""]  # fmt: skip
-        md += report_lines(*diag, figure=DIAGNOSIS_FIGURE, level=3)
+        steps, gentle = diag
+        md += report_lines(steps, gentle, figure=DIAGNOSIS_FIGURE, level=3)
     zero = [(n, pol) for (sec, n, pol) in idx if sec == "zero-error"]
     if zero:
         md += ["## Zero initial error", "",
                _table(["reference", "controller", "E_max / E_bar"],
-                      [[n, POLICY_LABEL[pol], _fmt(idx[("zero-error", n, pol)])] for n, pol in zero]),
+                      [[n, POLICY_LABEL[pol], fmt_flight(idx[("zero-error", n, pol)])] for n, pol in zero]),
                ""]  # fmt: skip
     if data["figures"]:
         md += ["## Figures", ""] + [f"- [{f}]({f})" for f in data["figures"]] + [""]

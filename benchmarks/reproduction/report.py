@@ -4,16 +4,31 @@ from __future__ import annotations
 
 import json
 import platform
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeGuard, cast
 
 import numpy as np
 
+import lucontrol_env  # noqa: F401
+from baselines.lu_model import W_G0, W_G1, new_work, prepare_terms
+from baselines.paper_figures import plot_point_to_point
+from baselines.plotting import plot_flights
+from benchmarks.reproduction.cells import (
+    NEAR_ZERO_FT,
+    POLICY_LABEL,
+    fmt_flight,
+    per_controller_text,
+)
 from benchmarks.reproduction.flights import DELTA_TRACE_S
+from benchmarks.reproduction.lu3_diagnosis import public, write_figure
+from benchmarks.reproduction.markdown import DIAGNOSIS_FIGURE, render_markdown
+from lucontrol_env.envs.flight_env import LuFlightEnv
+from lucontrol_env.io import atomic_write_text, to_jsonable
+from lucontrol_env.model.dynamics import state_derivative_nominal
 from lucontrol_env.sim.kernel import GROUND_ALTITUDE_FT
 from lucontrol_env.tasks.suites import TABLE1_CONTROLLER_II
 
-POLICY_LABEL = {"lu1": "I", "lu2": "II", "lu3": "III", "lu3-qp": "III-QP", "open-loop": "open loop"}
 HALVING_TOLERANCE = 0.02
 HALVING_ABS_FT = 1.0
 ZERO_ERROR_FT = 10.0
@@ -29,33 +44,11 @@ def _index(results: list[dict]) -> dict[tuple[str, str, str], dict]:
     return out
 
 
-def _fmt(r: dict | None) -> str:
-    if r is None:
-        return "-"
-    if "error" in r:
-        return "error"
-    m = r["metrics"]
-    s = f"{m['E_max_ft']:.4g} / {m['E_bar_ft']:.4g}"
-    if m["crashed"]:
-        s += f" (crash {m['time_flown_s']:.1f} s)"
-    elif m["departed"]:
-        s += f" (departed {m['time_flown_s']:.1f} s)"
-    return s
-
-
-def _paper(pair: Any) -> str:
-    if pair is None:
-        return "-"
-    if isinstance(pair, str):
-        return pair
-    return f"{pair[0]:g} / {pair[1]:g}"
-
-
-def _ok(r: dict | None) -> bool:
+def _ok(r: dict | None) -> TypeGuard[dict]:
     return r is not None and "error" not in r
 
 
-def _flown_by_both(idx: dict, cases: list[str], a: str, b: str) -> list[str]:
+def _flown_by_both(idx: dict, cases: Sequence[str], a: str, b: str) -> list[str]:
     """The comparison cases both policies ``a`` and ``b`` were flown on (crashes included)."""
     return [
         n
@@ -68,10 +61,6 @@ def _ebar(r: dict | None) -> float:
     if not _ok(r) or not r["metrics"]["finished"]:
         return np.inf
     return r["metrics"]["E_bar_ft"]
-
-
-#: Below this E_max (ft) a flight counts as tracking from (near) zero error in the halving table.
-NEAR_ZERO_FT = 10.0
 
 
 def _halving_kind(policy: str, e0: float, e1: float) -> str:
@@ -91,11 +80,6 @@ def _per_controller(rows: list[dict]) -> dict[str, tuple[int, int]]:
         if mine:
             out[pol] = (sum(r["within"] for r in mine), len(mine))
     return out
-
-
-def per_controller_text(by_controller: dict[str, tuple[int, int]]) -> str:
-    """``"I 18 of 18, II 10 of 18, ..."`` from :func:`_per_controller`'s counts."""
-    return ", ".join(f"{POLICY_LABEL[p]} {a} of {n}" for p, (a, n) in by_controller.items())
 
 
 def delta_branch_time_s(a: dict | None, b: dict | None, factor: float = 2.0) -> float | None:
@@ -201,13 +185,9 @@ def challenge_physics(task: int) -> dict[str, float]:
     """What each Eq. 37 reference asks of the model at its start, from the nominal model."""
     import gymnasium as gym
 
-    import lucontrol_env  # noqa: F401
-    from baselines.lu_model import W_G0, W_G1, new_work, prepare_terms
-    from lucontrol_env.model.dynamics import state_derivative_nominal
-
     env = gym.make(f"LuChallenge{task}-v0")
     obs, _ = env.reset(seed=0)
-    base = env.unwrapped
+    base = cast(LuFlightEnv, env.unwrapped)
     ref = base.reference
     s, sd, _ = ref.at(0.0)
     x = base.state
@@ -302,8 +282,8 @@ def _claims(repro, idx: dict, halving: dict) -> list[dict[str, Any]]:
         claims.append({
             "claim": "III robust to the wind and +-30 % aero where the open-loop controls crash",
             "paper": "III: wind 857/403, +30 % 628/346, -30 % 1170/436; open loop crashed in each",
-            "ours": "III: " + "; ".join(f"{n} {_fmt(r)}" for n, r in zip(rob, iii, strict=True))
-            + ". Open loop: " + "; ".join(f"{n} {_fmt(r)}" for n, r in zip(rob, ol, strict=True)),
+            "ours": "III: " + "; ".join(f"{n} {fmt_flight(r)}" for n, r in zip(rob, iii, strict=True))
+            + ". Open loop: " + "; ".join(f"{n} {fmt_flight(r)}" for n, r in zip(rob, ol, strict=True)),
             "holds": iii_ok and ol_bad,
             "criterion": "III finishes every case; the open loop crashes, departs or errs > 1000 ft in each",
         })  # fmt: skip
@@ -341,7 +321,7 @@ def _claims(repro, idx: dict, halving: dict) -> list[dict[str, Any]]:
 
 
 def _qp_summary(results: list[dict]) -> dict[str, Any]:
-    pairs = {}
+    pairs: dict[tuple[str, str], dict[str, dict]] = {}
     for r in results:
         j = r["job"]
         if j.section in ("halved", "sensitivity") or j.policy not in ("lu3", "lu3-qp"):
@@ -364,9 +344,6 @@ def _qp_summary(results: list[dict]) -> dict[str, Any]:
 
 
 def _figures(repro, idx: dict, out: Path) -> list[str]:
-    from baselines.paper_figures import plot_point_to_point
-    from baselines.plotting import plot_flights
-
     written = []
 
     def rec(sec, name, pol):
@@ -425,9 +402,6 @@ def _figures(repro, idx: dict, out: Path) -> list[str]:
 
 def write_report(repro, out: Path) -> dict[str, Any]:
     """Write ``REPRODUCTION.md``, ``reproduction.json`` and the figures; return the JSON dict."""
-    from benchmarks.reproduction.markdown import render_markdown
-    from lucontrol_env.io import atomic_write_text, to_jsonable
-
     out.mkdir(parents=True, exist_ok=True)
     idx = _index(repro.results)
     halving = halving_check(repro.results)
@@ -437,12 +411,10 @@ def write_report(repro, out: Path) -> dict[str, Any]:
     diag = getattr(repro, "lu3_diagnosis", None)
     diagnosis = None
     if diag is not None:
-        from benchmarks.reproduction.lu3_diagnosis import public, write_figure
-        from benchmarks.reproduction.markdown import DIAGNOSIS_FIGURE
-
-        write_figure(*diag, out / DIAGNOSIS_FIGURE)
+        steps, gentle = diag
+        write_figure(steps, gentle, out / DIAGNOSIS_FIGURE)
         figures.append(DIAGNOSIS_FIGURE)
-        diagnosis = public(*diag)
+        diagnosis = public(steps, gentle)
     flights = []
     for r in repro.results:
         j = r["job"]

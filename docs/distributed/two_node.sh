@@ -30,20 +30,20 @@ wait_cpus() {  # until the cluster at $ADDR has $1 CPUs
 exec > >(tee "$OUT")  # the transcript (a pipe into tee would run the steps in a subshell)
 {
   echo "# $(date -u +%FT%TZ)  $(nproc) cores, $(uname -m), ray $($PY -c 'import ray; print(ray.__version__)'), N = $N"
-  echo "\$ python -m benchmarks.ray_scaling --n $N                  # local backend"
-  $PY -m benchmarks.ray_scaling --n "$N"
+  echo "\$ lucontrol report ray-scaling --n $N                  # local backend"
+  $PY -m benchmarks.cli report ray-scaling --n "$N"
   echo "\$ ray start --head --port $PORT --num-cpus 1 --include-dashboard false --block &"
   $RAY start --head --port "$PORT" --num-cpus 1 --include-dashboard false --block >/dev/null 2>&1 &
   pids+=($!)
   wait_cpus 1
-  echo "\$ python -m benchmarks.ray_scaling --n $N --address $ADDR  # 1 node, 1 worker"
-  $PY -m benchmarks.ray_scaling --n "$N" --address "$ADDR"
+  echo "\$ lucontrol report ray-scaling --n $N --address $ADDR  # 1 node, 1 worker"
+  $PY -m benchmarks.cli report ray-scaling --n "$N" --address "$ADDR"
   echo "\$ ray start --address $ADDR --num-cpus 1 --block &  # second node"
   $RAY start --address "$ADDR" --num-cpus 1 --block >/dev/null 2>&1 &
   pids+=($!)
   wait_cpus 2
-  echo "\$ python -m benchmarks.ray_scaling --n $N --address $ADDR  # 2 nodes, 2 workers"
-  $PY -m benchmarks.ray_scaling --n "$N" --address "$ADDR"
+  echo "\$ lucontrol report ray-scaling --n $N --address $ADDR  # 2 nodes, 2 workers"
+  $PY -m benchmarks.cli report ray-scaling --n "$N" --address "$ADDR"
   echo "\$ lucontrol montecarlo --n 1000 --backend ray --address $ADDR --json"
-  $PY -m lucontrol_env.cli montecarlo --n 1000 --backend ray --address "$ADDR" --json 2>/dev/null
+  $PY -m benchmarks.cli montecarlo --n 1000 --backend ray --address "$ADDR" --json 2>/dev/null
 }

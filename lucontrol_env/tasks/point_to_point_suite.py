@@ -44,7 +44,7 @@ MACH_STEP_RANGE = (0.05, 0.4)
 TAU_H_RANGE_S = (1.0, 12.0)
 TAU_V_RANGE_S = (4.0, 40.0)
 TAU_THETA_S = 20.0
-#: The oracle's bounds of this suite and of the Challenge tasks (see benchmarks/oracle_bounds.py).
+#: The oracle's bounds of this suite and of the Challenge tasks (see ``lucontrol report oracle-bounds``).
 BOUNDS_FILE = Path(__file__).resolve().parent.parent / "data" / "oracle_bounds.json"
 
 
@@ -135,5 +135,5 @@ def load_bounds(path: str | Path = BOUNDS_FILE) -> dict[str, Any]:
     except (OSError, ValueError) as exc:
         raise ValueError(
             f"cannot read the oracle bounds {p} ({exc}); compute them with "
-            "python -m benchmarks.oracle_bounds"
+            "lucontrol report oracle-bounds"
         ) from exc

@@ -1,0 +1,32 @@
+"""``lucontrol ship``: copy a finished training run into the shipped agents, with its evaluation."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from benchmarks.ship import ship_run
+
+
+def _ship(args: argparse.Namespace) -> int:
+    if args.n_mc < 0:
+        raise ValueError(f"--n-mc must be a non-negative integer; got {args.n_mc}")
+    path = ship_run(args.run_dir, args.name, tuple(args.alias), args.group, args.n_mc)
+    print(json.dumps(json.loads(path.with_suffix(".json").read_text())["eval"], indent=2))
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``ship``."""
+    p = sub.add_parser(
+        "ship",
+        help="copy a finished training run into baselines/pretrained/ with its metadata and evaluation",
+    )
+    p.add_argument("run_dir", help="the run folder of a finished `lucontrol train`")
+    p.add_argument("name", help="the agent's name (its files are NAME.zip, NAME.json, ...)")
+    p.add_argument("--alias", action="append", default=[], help="another name of the agent")
+    p.add_argument("--group", default=None, help="its seed group (e.g. ppo-climb)")
+    p.add_argument(
+        "--n-mc", type=int, default=10, help="random combined perturbations in its evaluation"
+    )
+    p.set_defaults(func=_ship)
