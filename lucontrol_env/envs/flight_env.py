@@ -17,9 +17,10 @@ from lucontrol_env.envs.config import (
 )
 from lucontrol_env.envs.render import draw_frame, history_row
 from lucontrol_env.model.state import IV
+from lucontrol_env.sim.batch_kernel import step_one
 from lucontrol_env.sim.core import FlightCore
 from lucontrol_env.sim.kernel import STATUS_BAD_ACTION, STATUS_OK, STATUS_REASONS
-from lucontrol_env.sim.layout import FLIGHT, FLIGHT_METRICS, FLIGHT_TERMS, METRIC_CLIPPED
+from lucontrol_env.sim.layout import FLIGHT, METRIC_CLIPPED
 from lucontrol_env.sim.metrics import (
     CHALLENGE_ALTITUDE_LIMIT_FT,
     CHALLENGE_MACH_LIMIT,
@@ -37,6 +38,10 @@ __all__ = [
     "parse_ground",
     "running_metrics",
 ]
+
+
+#: Attributes that are views of the core's arrays (rebuilt on unpickling, never pickled).
+_BOUND_KEYS = ("_table_array", "_flights", "_all_obs", "_terms", "_metrics", "_obs")
 
 
 class LuFlightEnv(gym.Env):
@@ -99,6 +104,27 @@ class LuFlightEnv(gym.Env):
         self._episode_scale = self.aero_scale
         self._episode_perturbation = self.perturbation
         self._history: list[tuple[float, ...]] = []
+        self._bind()
+
+    def _bind(self) -> None:
+        """Views into the core's arrays that every step reads (rebuilt, never pickled)."""
+        core = self.core
+        # the compiled one-aircraft step's arguments (core.step_one without its method call)
+        self._table_array, self._flights, self._all_obs = core.table.table, core.flights, core.obs
+        row = core.flights[0]
+        self._terms = row[FLIGHT.terms]
+        self._metrics = row[FLIGHT.metrics]
+        self._obs = self.core.obs[0]
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        for key in _BOUND_KEYS:
+            state.pop(key, None)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._bind()
 
     # ------------------------------------------------------------------ gym API
     def reset(
@@ -144,28 +170,24 @@ class LuFlightEnv(gym.Env):
             type(a) is np.ndarray and a.shape == (2,) and a.dtype.char == "d" and a.dtype.isnative
         ):
             a = _as_action(action)
-        core = self.core
-        status = core.step_one(a)
+        status = step_one(self._table_array, self._flights, self._all_obs, a)
         if status == STATUS_BAD_ACTION:
             raise ValueError(
                 f"action contains NaN or infinity: {np.asarray(a, dtype=np.float64).tolist()}"
             )
         self._steps += 1
-        row = core.flights[0]
         terminated = status != STATUS_OK
         truncated = (not terminated) and self._steps >= self.max_episode_steps
-        reward, r_h, r_theta, r_v, r_smooth, r_terminal = row[
-            FLIGHT_TERMS : FLIGHT_TERMS + 6
-        ].tolist()
-        metrics = row[FLIGHT.metrics]
+        reward, r_h, r_theta, r_v, r_smooth, r_terminal = self._terms.tolist()
+        metrics = self._metrics
         info: dict[str, Any] = {
-            "time_s": self.time_s,
+            "time_s": self._steps * self.control_dt_s,
             "reward_altitude": r_h,
             "reward_pitch": r_theta,
             "reward_velocity": r_v,
             "reward_smoothness": r_smooth,
             "reward_terminal": r_terminal,
-            "clipped_actions": int(row[FLIGHT_METRICS + METRIC_CLIPPED]),
+            "clipped_actions": int(metrics[METRIC_CLIPPED]),
             # The benchmark metrics of the flight so far, in every step's info, so that they are
             # there however the episode ends (also on a max_episode_steps truncation by an outer
             # TimeLimit, where SB3's Monitor reads them through info_keywords).
@@ -177,7 +199,7 @@ class LuFlightEnv(gym.Env):
             self._done = True
             info["termination_reason"] = STATUS_REASONS[status] or "end of reference"
             info["episode_metrics"] = self.episode_metrics(status)
-        return core.obs[0].copy(), reward, terminated, truncated, info
+        return self._obs.copy(), reward, terminated, truncated, info
 
     def render(self) -> np.ndarray | None:
         """An instrument-style RGB frame: altitude against reference, attitude, controls."""

@@ -19,6 +19,7 @@ from lucontrol_env.sim.kernel import (
     INITIAL_ACTUATOR,
     INITIAL_PREVIOUS,
     INITIAL_X,
+    SCRATCH_LEN,
     SLOT_INITIAL,
     SLOT_LOWER,
     SLOT_MASK,
@@ -26,6 +27,7 @@ from lucontrol_env.sim.kernel import (
     SLOT_REF_DDOT,
     SLOT_REF_DOT,
     SLOT_REF_STATE,
+    SLOT_SCRATCH,
     SLOT_UPPER,
     STATUS_BAD_ACTION,
     STATUS_OK,
@@ -33,7 +35,8 @@ from lucontrol_env.sim.kernel import (
     flight_status,
     model_from_table,
     reference_from_table,
-    wind_from_table,
+    wind_row,
+    winds_from_table,
 )
 from lucontrol_env.sim.layout import (
     FLIGHT_ACTUATOR,
@@ -67,21 +70,16 @@ def step_one(t: np.ndarray, flights: np.ndarray, obs: np.ndarray, action: np.nda
     """
     if not (np.isfinite(action[0]) and np.isfinite(action[1])):
         return STATUS_BAD_ACTION
-    f = borrow(flights)
-    row = f[0]
-    # The scratch is reached through reference-count-free views; ``scratch`` owns it and is read
-    # after the step, so it outlives them.
-    scratch = np.empty(32)
-    s = borrow(scratch)
-    a = s[30:32]
+    row = borrow(flights)[0]
+    s = view1(t, SLOT_SCRATCH)  # held by the core's table
+    a = s[30:SCRATCH_LEN]
     a[0] = action[0]
     a[1] = action[1]
-    status = env_step(
-        model_from_table(t), reference_from_table(t), wind_from_table(t, int(row[FLIGHT_WIND])),
-        view1(t, SLOT_LOWER), view1(t, SLOT_UPPER), view1(t, SLOT_PARAMS), row, a, borrow(obs)[0],
-        s[:30].reshape((5, 6)),
+    return env_step(
+        model_from_table(t), reference_from_table(t),
+        wind_row(winds_from_table(t), int(row[FLIGHT_WIND])), view1(t, SLOT_LOWER),
+        view1(t, SLOT_UPPER), view1(t, SLOT_PARAMS), row, a, borrow(obs)[0], s[:30].reshape((5, 6)),
     )  # fmt: skip
-    return status + 0 * scratch.size  # keeps ``scratch`` alive to here
 
 
 @njit(cache=True)
@@ -89,8 +87,11 @@ def _step_range(t, flights, obs, actions, lo, hi):  # fmt: skip
     m = model_from_table(t)
     ref = reference_from_table(t)
     lower, upper, params = view1(t, SLOT_LOWER), view1(t, SLOT_UPPER), view1(t, SLOT_PARAMS)
+    winds = winds_from_table(t)
     f, o = borrow(flights), borrow(obs)
-    scratch = np.zeros(32)
+    # The scratch is reached through reference-count-free views; ``scratch`` owns it and is read
+    # after the loop, so it outlives them.
+    scratch = np.zeros(SCRATCH_LEN)
     s = borrow(scratch)
     work = s[:30].reshape((5, 6))
     a = s[30:32]
@@ -107,9 +108,8 @@ def _step_range(t, flights, obs, actions, lo, hi):  # fmt: skip
         a[0] = actions[i, 0]
         a[1] = actions[i, 1]
         env_step(
-            m, ref, wind_from_table(t, int(row[FLIGHT_WIND])), lower, upper, params, row, a, o[i],
-            work,
-        )  # fmt: skip
+            m, ref, wind_row(winds, int(row[FLIGHT_WIND])), lower, upper, params, row, a, o[i], work
+        )
         if row[FLIGHT_ENDED] != 0.0:
             n_done += 1
     return n_done + 0 * scratch.size  # keeps ``scratch`` alive to here
@@ -180,13 +180,14 @@ def start_flights(t, flights, obs, indices, offsets, wind_rows, scales, status_o
         view2(t, SLOT_REF_DDOT), 0.0, s, sd, sdd,
     )  # fmt: skip
     previous = initial[INITIAL_PREVIOUS : INITIAL_PREVIOUS + 2]
+    winds = winds_from_table(t)
     bad = 0
     for j in range(indices.shape[0]):
         i = indices[j]
         for q in range(6):
             x[q] = initial[INITIAL_X + q] + offsets[j, q]
         k = wind_rows[j]
-        wind = wind_from_table(t, k)
+        wind = wind_row(winds, k)
         w0, _ = wind_at(wind.kind, wind.altitude_ft, wind.wind_fps, x[IH])
         x[IV] -= w0
         st = flight_status(m, x, params[PARAM_GROUND])

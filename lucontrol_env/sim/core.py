@@ -35,6 +35,7 @@ from lucontrol_env.sim.kernel import (
     INITIAL_X,
     N_MODEL_SLOTS,
     N_SLOTS,
+    SCRATCH_LEN,
     SLOT,
     SLOT_INITIAL,
     SLOT_LOWER,
@@ -44,6 +45,7 @@ from lucontrol_env.sim.kernel import (
     SLOT_REF_DDOT,
     SLOT_REF_DOT,
     SLOT_REF_STATE,
+    SLOT_SCRATCH,
     SLOT_UPPER,
     SLOT_WIND_ALTITUDE,
     SLOT_WIND_FPS,
@@ -226,6 +228,7 @@ class FlightCore:
             (SLOT_UPPER, self.action_map.upper),
             (SLOT_PARAMS, self.params),
             (SLOT_INITIAL, self.initial),
+            (SLOT_SCRATCH, np.zeros(SCRATCH_LEN)),
         ):
             self.table.set(slot, np.ascontiguousarray(arr, dtype=np.float64))
         self._bind_winds()
@@ -277,7 +280,7 @@ class FlightCore:
     # ------------------------------------------------------------------ stepping
     def step_one(self, action: np.ndarray) -> int:
         """Step aircraft 0 with ``action`` (float64 (2,)); the status, or ``STATUS_BAD_ACTION``."""
-        return int(step_one(self.table.table, self.flights, self.obs, action))
+        return step_one(self.table.table, self.flights, self.obs, action)
 
     def step(self, actions: np.ndarray, n_threads: int = 1) -> int:
         """Step every aircraft not flagged ``ended`` with its row of ``actions`` (float64 (N, 2));

@@ -320,7 +320,7 @@ SLOT_NAMES: tuple[str, ...] = (
     "alpha", "mach", "stabilator", "cl", "cd", "cm", "cmq_mach", "cmq", "throttle",
     "thrust_altitude", "thrust_mach", "thrust", "model_scalars", "ref_state", "ref_dot",
     "ref_ddot", "mask", "lower", "upper", "params", "initial", "wind_kind", "wind_altitude",
-    "wind_fps", "wind_length",
+    "wind_fps", "wind_length", "scratch",
 )  # fmt: skip
 SLOT = {name: k for k, name in enumerate(SLOT_NAMES)}
 N_MODEL_SLOTS = 12  # the ModelArrays' arrays, in their order
@@ -330,6 +330,9 @@ SLOT_MASK, SLOT_LOWER, SLOT_UPPER = SLOT["mask"], SLOT["lower"], SLOT["upper"]
 SLOT_PARAMS, SLOT_INITIAL = SLOT["params"], SLOT["initial"]
 SLOT_WIND_KIND, SLOT_WIND_ALTITUDE = SLOT["wind_kind"], SLOT["wind_altitude"]
 SLOT_WIND_FPS, SLOT_WIND_LENGTH = SLOT["wind_fps"], SLOT["wind_length"]
+#: One aircraft's scratch (32 float64: the integrator's 5 x 6 and the action), for the
+#: one-aircraft step (the batched steps keep one per chunk of aircraft).
+SLOT_SCRATCH, SCRATCH_LEN = SLOT["scratch"], 32
 N_SLOTS = len(SLOT_NAMES)
 #: The ``initial`` slot: the reference's initial state (6), actuator positions (2), action (2).
 INITIAL_X, INITIAL_ACTUATOR, INITIAL_PREVIOUS, INITIAL_LEN = 0, 6, 8, 10
@@ -355,11 +358,26 @@ def reference_from_table(t: np.ndarray) -> ReferenceArrays:
     )  # fmt: skip
 
 
+class WindTableArrays(NamedTuple):
+    """The table's wind profiles (padded rows): kind, length, altitudes, winds."""
+
+    kind: np.ndarray
+    length: np.ndarray
+    altitude_ft: np.ndarray
+    wind_fps: np.ndarray
+
+
 @njit(cache=True, inline="always")
-def wind_from_table(t: np.ndarray, k: int) -> WindArrays:
-    """Row ``k`` of the table's wind profiles."""
-    n = int(view1(t, SLOT_WIND_LENGTH)[k])
-    return WindArrays(
-        int(view1(t, SLOT_WIND_KIND)[k]), view2(t, SLOT_WIND_ALTITUDE)[k, :n],
-        view2(t, SLOT_WIND_FPS)[k, :n],
+def winds_from_table(t: np.ndarray) -> WindTableArrays:
+    """The table's wind profiles."""
+    return WindTableArrays(
+        view1(t, SLOT_WIND_KIND), view1(t, SLOT_WIND_LENGTH), view2(t, SLOT_WIND_ALTITUDE),
+        view2(t, SLOT_WIND_FPS),
     )  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def wind_row(w: WindTableArrays, k: int) -> WindArrays:
+    """Row ``k`` of the wind profiles."""
+    n = int(w.length[k])
+    return WindArrays(int(w.kind[k]), w.altitude_ft[k, :n], w.wind_fps[k, :n])
