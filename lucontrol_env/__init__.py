@@ -8,7 +8,7 @@ from lucontrol_env._numba_cache import configure_cache
 
 configure_cache()
 
-from lucontrol_env.envs.registration import ENV_IDS, register_envs  # noqa: E402
+from lucontrol_env.registration import ENV_IDS, register_envs  # noqa: E402
 from lucontrol_env.sim.observation import decode_observation  # noqa: E402
 
 register_envs()

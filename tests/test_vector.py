@@ -8,9 +8,9 @@ import pytest
 from gymnasium.vector import AutoresetMode
 
 import lucontrol_env
-from lucontrol_env.envs.registration import VECTOR_ENTRY_POINTS
 from lucontrol_env.envs.vector_env import LuVectorEnv, make_vector_env
 from lucontrol_env.model.airframe import TableFileError
+from lucontrol_env.registration import VECTOR_ENTRY_POINTS
 from lucontrol_env.sim.layout import FLIGHT
 from lucontrol_env.sim.observation import OBS_DIM
 
