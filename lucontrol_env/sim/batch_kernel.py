@@ -19,7 +19,7 @@ from lucontrol_env.sim.kernel import (
     INITIAL_ACTUATOR,
     INITIAL_PREVIOUS,
     INITIAL_X,
-    SCRATCH_LEN,
+    SLOT_ACTION,
     SLOT_INITIAL,
     SLOT_LOWER,
     SLOT_MASK,
@@ -27,8 +27,8 @@ from lucontrol_env.sim.kernel import (
     SLOT_REF_DDOT,
     SLOT_REF_DOT,
     SLOT_REF_STATE,
-    SLOT_SCRATCH,
     SLOT_UPPER,
+    SLOT_WORK,
     STATUS_BAD_ACTION,
     STATUS_OK,
     env_step,
@@ -71,14 +71,13 @@ def step_one(t: np.ndarray, flights: np.ndarray, obs: np.ndarray, action: np.nda
     if not (np.isfinite(action[0]) and np.isfinite(action[1])):
         return STATUS_BAD_ACTION
     row = borrow(flights)[0]
-    s = view1(t, SLOT_SCRATCH)  # held by the core's table
-    a = s[30:SCRATCH_LEN]
+    a = view1(t, SLOT_ACTION)  # the scratch is held by the core's table
     a[0] = action[0]
     a[1] = action[1]
     return env_step(
         model_from_table(t), reference_from_table(t),
         wind_row(winds_from_table(t), int(row[FLIGHT_WIND])), view1(t, SLOT_LOWER),
-        view1(t, SLOT_UPPER), view1(t, SLOT_PARAMS), row, a, borrow(obs)[0], s[:30].reshape((5, 6)),
+        view1(t, SLOT_UPPER), view1(t, SLOT_PARAMS), row, a, borrow(obs)[0], view2(t, SLOT_WORK),
     )  # fmt: skip
 
 
@@ -89,12 +88,10 @@ def _step_range(t, flights, obs, actions, lo, hi):  # fmt: skip
     lower, upper, params = view1(t, SLOT_LOWER), view1(t, SLOT_UPPER), view1(t, SLOT_PARAMS)
     winds = winds_from_table(t)
     f, o = borrow(flights), borrow(obs)
-    # The scratch is reached through reference-count-free views; ``scratch`` owns it and is read
-    # after the loop, so it outlives them.
-    scratch = np.zeros(SCRATCH_LEN)
-    s = borrow(scratch)
-    work = s[:30].reshape((5, 6))
-    a = s[30:32]
+    # The scratch is reached through reference-count-free views; ``owned_*`` own it and are read
+    # after the loop, so they outlive them.
+    owned_work, owned_action = np.zeros((5, 6)), np.zeros(2)
+    work, a = borrow(owned_work), borrow(owned_action)
     n_done = 0
     for i in range(lo, hi):
         row = f[i]
@@ -112,7 +109,7 @@ def _step_range(t, flights, obs, actions, lo, hi):  # fmt: skip
         )
         if row[FLIGHT_ENDED] != 0.0:
             n_done += 1
-    return n_done + 0 * scratch.size  # keeps ``scratch`` alive to here
+    return n_done + 0 * (owned_work.size + owned_action.size)  # keeps the scratch alive to here
 
 
 @njit(cache=True)
@@ -196,16 +193,19 @@ def start_flights(t, flights, obs, indices, offsets, wind_rows, scales, status_o
             bad += 1
             continue
         row = f[i]
-        row[:] = 0.0
-        row[FLIGHT_X : FLIGHT_X + 6] = x
-        row[FLIGHT_ACTUATOR : FLIGHT_ACTUATOR + 2] = initial[
-            INITIAL_ACTUATOR : INITIAL_ACTUATOR + 2
-        ]
-        row[FLIGHT_PREVIOUS : FLIGHT_PREVIOUS + 2] = previous
+        # element by element: a slice assignment compiles its size check's error message
+        for q in range(row.shape[0]):
+            row[q] = 0.0
+        for q in range(6):
+            row[FLIGHT_X + q] = x[q]
+        for q in range(2):
+            row[FLIGHT_ACTUATOR + q] = initial[INITIAL_ACTUATOR + q]
+            row[FLIGHT_PREVIOUS + q] = previous[q]
         e0 = abs((x[IH] - s[IH]) * mask[IH])
         row[FLIGHT_METRICS + METRIC_PREV] = e0
         row[FLIGHT_METRICS + METRIC_EMAX] = e0
-        row[FLIGHT_SCALE : FLIGHT_SCALE + 3] = scales[j]
+        for q in range(3):
+            row[FLIGHT_SCALE + q] = scales[j, q]
         row[FLIGHT_WIND] = k
         encode_into(x, s, sd, sdd, mask, previous, 0.0, params[PARAM_DURATION], o[i])
     return bad

@@ -35,8 +35,8 @@ from lucontrol_env.sim.kernel import (
     INITIAL_X,
     N_MODEL_SLOTS,
     N_SLOTS,
-    SCRATCH_LEN,
     SLOT,
+    SLOT_ACTION,
     SLOT_INITIAL,
     SLOT_LOWER,
     SLOT_MASK,
@@ -45,12 +45,12 @@ from lucontrol_env.sim.kernel import (
     SLOT_REF_DDOT,
     SLOT_REF_DOT,
     SLOT_REF_STATE,
-    SLOT_SCRATCH,
     SLOT_UPPER,
     SLOT_WIND_ALTITUDE,
     SLOT_WIND_FPS,
     SLOT_WIND_KIND,
     SLOT_WIND_LENGTH,
+    SLOT_WORK,
 )
 from lucontrol_env.sim.layout import (
     FLIGHT_LEN,
@@ -228,7 +228,8 @@ class FlightCore:
             (SLOT_UPPER, self.action_map.upper),
             (SLOT_PARAMS, self.params),
             (SLOT_INITIAL, self.initial),
-            (SLOT_SCRATCH, np.zeros(SCRATCH_LEN)),
+            (SLOT_WORK, np.zeros((5, 6))),
+            (SLOT_ACTION, np.zeros(2)),
         ):
             self.table.set(slot, np.ascontiguousarray(arr, dtype=np.float64))
         self._bind_winds()

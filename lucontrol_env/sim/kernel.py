@@ -320,7 +320,7 @@ SLOT_NAMES: tuple[str, ...] = (
     "alpha", "mach", "stabilator", "cl", "cd", "cm", "cmq_mach", "cmq", "throttle",
     "thrust_altitude", "thrust_mach", "thrust", "model_scalars", "ref_state", "ref_dot",
     "ref_ddot", "mask", "lower", "upper", "params", "initial", "wind_kind", "wind_altitude",
-    "wind_fps", "wind_length", "scratch",
+    "wind_fps", "wind_length", "work", "action",
 )  # fmt: skip
 SLOT = {name: k for k, name in enumerate(SLOT_NAMES)}
 N_MODEL_SLOTS = 12  # the ModelArrays' arrays, in their order
@@ -330,9 +330,9 @@ SLOT_MASK, SLOT_LOWER, SLOT_UPPER = SLOT["mask"], SLOT["lower"], SLOT["upper"]
 SLOT_PARAMS, SLOT_INITIAL = SLOT["params"], SLOT["initial"]
 SLOT_WIND_KIND, SLOT_WIND_ALTITUDE = SLOT["wind_kind"], SLOT["wind_altitude"]
 SLOT_WIND_FPS, SLOT_WIND_LENGTH = SLOT["wind_fps"], SLOT["wind_length"]
-#: One aircraft's scratch (32 float64: the integrator's 5 x 6 and the action), for the
-#: one-aircraft step (the batched steps keep one per chunk of aircraft).
-SLOT_SCRATCH, SCRATCH_LEN = SLOT["scratch"], 32
+#: One aircraft's scratch, for the one-aircraft step (the batched steps keep one per chunk of
+#: aircraft): the integrator's (5, 6) and the action (2,).
+SLOT_WORK, SLOT_ACTION = SLOT["work"], SLOT["action"]
 N_SLOTS = len(SLOT_NAMES)
 #: The ``initial`` slot: the reference's initial state (6), actuator positions (2), action (2).
 INITIAL_X, INITIAL_ACTUATOR, INITIAL_PREVIOUS, INITIAL_LEN = 0, 6, 8, 10
