@@ -11,8 +11,6 @@ from lucontrol_env.envs.config import (
     EPISODE_OPTION_KEYS,
     FlightConfig,
     check_options,
-    ground_param,
-    parse_ground,
     single_spaces,
 )
 from lucontrol_env.envs.render import draw_frame, history_row
@@ -22,22 +20,12 @@ from lucontrol_env.sim.core import FlightCore
 from lucontrol_env.sim.kernel import STATUS_BAD_ACTION, STATUS_OK, STATUS_REASONS
 from lucontrol_env.sim.layout import FLIGHT, METRIC_CLIPPED
 from lucontrol_env.sim.metrics import (
-    CHALLENGE_ALTITUDE_LIMIT_FT,
-    CHALLENGE_MACH_LIMIT,
     episode_summary,
     running_metrics,
 )
 from lucontrol_env.tasks.references import Reference
 
-__all__ = [
-    "CHALLENGE_ALTITUDE_LIMIT_FT",
-    "CHALLENGE_MACH_LIMIT",
-    "LuFlightEnv",
-    "episode_summary",
-    "ground_param",
-    "parse_ground",
-    "running_metrics",
-]
+__all__ = ["LuFlightEnv"]
 
 
 #: Attributes that are views of the core's arrays (rebuilt on unpickling, never pickled).
@@ -109,7 +97,7 @@ class LuFlightEnv(gym.Env):
     def _bind(self) -> None:
         """Views into the core's arrays that every step reads (rebuilt, never pickled)."""
         core = self.core
-        # the compiled one-aircraft step's arguments (core.step_one without its method call)
+        # the compiled one-aircraft step (sim.batch_kernel.step_one) reads these arrays of the core
         self._table_array, self._flights, self._all_obs = core.table.table, core.flights, core.obs
         row = core.flights[0]
         self._terms = row[FLIGHT.terms]

@@ -4,8 +4,9 @@
 the actuator limits (:class:`~lucontrol_env.sim.action.ActionMap`), the shared parameters
 (:class:`FlightSetup`), the wind profiles in use (:class:`WindTable`), and one flight record per
 aircraft (layout :data:`~lucontrol_env.sim.layout.FLIGHT`) with its observation. The single
-environment is a core with one aircraft (:meth:`FlightCore.step_one`, one small compiled call), the
-vector environment the same core with N (:meth:`FlightCore.step`); neither reads the other.
+environment is a core with one aircraft (stepped by the compiled
+:func:`~lucontrol_env.sim.batch_kernel.step_one` on the core's arrays: one small call), the vector
+environment the same core with N (:meth:`FlightCore.step`); neither reads the other.
 """
 
 from __future__ import annotations
@@ -26,7 +27,6 @@ from lucontrol_env.sim.batch_kernel import (
     start_flights,
     step_flights,
     step_flights_parallel,
-    step_one,
 )
 from lucontrol_env.sim.kernel import (
     INITIAL_ACTUATOR,
@@ -279,10 +279,6 @@ class FlightCore:
         return status
 
     # ------------------------------------------------------------------ stepping
-    def step_one(self, action: np.ndarray) -> int:
-        """Step aircraft 0 with ``action`` (float64 (2,)); the status, or ``STATUS_BAD_ACTION``."""
-        return step_one(self.table.table, self.flights, self.obs, action)
-
     def step(self, actions: np.ndarray, n_threads: int = 1) -> int:
         """Step every aircraft not flagged ``ended`` with its row of ``actions`` (float64 (N, 2));
         flagged ones get reward 0 and their flags cleared.
