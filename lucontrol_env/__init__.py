@@ -8,10 +8,10 @@ from lucontrol_env._numba_cache import configure_cache
 
 configure_cache()
 
+from lucontrol_env._version import __version__  # noqa: E402
 from lucontrol_env.registration import ENV_IDS, register_envs  # noqa: E402
 from lucontrol_env.sim.observation import decode_observation  # noqa: E402
 
 register_envs()
 
-__all__ = ["ENV_IDS", "decode_observation", "register_envs"]
-__version__ = "0.1.0"
+__all__ = ["ENV_IDS", "__version__", "decode_observation", "register_envs"]
