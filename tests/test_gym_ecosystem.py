@@ -56,7 +56,7 @@ def test_native_vector_env_truncates_at_max_episode_steps_with_metrics(mode):
 
 def test_native_vector_env_step_info_matches_the_sync_vector_env():
     actions = np.tile(np.array([[0.1, 0.3]]), (2, 1))
-    native = gym.make_vec(ENV, num_envs=2, vectorization_mode="vector_entry_point")
+    native = gym.make_vec(ENV, num_envs=2, vectorization_mode="vector_entry_point", step_info=True)
     sync = gym.make_vec(ENV, num_envs=2, vectorization_mode="sync")
     native.reset(seed=3)
     sync.reset(seed=3)

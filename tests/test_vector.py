@@ -402,3 +402,48 @@ def test_sb3_adapter_api_and_ppo_learns():
     assert np.isfinite(mean)
     with pytest.raises(ValueError, match="SameStep"):
         LuSB3VecEnv(make_vector_env(2, env_id="LuChallenge1-v0"))
+
+
+def test_float32_actions_fly_the_bits_of_their_float64_values():
+    rng = np.random.default_rng(5)
+    actions = _actions(rng, 60, 3)
+    runs = []
+    for dtype in (np.float32, np.float64):
+        venv = make_vector_env(3, env_id="LuChallenge1-v0")
+        single = _single("LuChallenge1-v0", {})
+        out = [venv.reset(seed=2)[0]]
+        single.reset(seed=2)
+        for a in actions:
+            out.append(venv.step(a.astype(dtype))[:2])
+            if not single._done:
+                obs, reward = single.step(a[0].astype(dtype))[:2]
+                out.append((obs, np.array(reward)))
+        runs.append(out)
+    assert _bits(runs[0]) == _bits(runs[1])
+
+
+def test_default_infos_hold_episode_ends_and_step_info_the_running_metrics():
+    quiet = make_vector_env(2, env_id="LuChallenge1-v0", max_episode_steps=30)
+    loud = make_vector_env(2, env_id="LuChallenge1-v0", max_episode_steps=30, step_info=True)
+    quiet.reset(seed=0)
+    loud.reset(seed=0)
+    a = np.full((2, 2), 0.3)
+    for k in range(30):
+        _, r0, _, tr0, info0 = quiet.step(a)
+        _, r1, _, tr1, info1 = loud.step(a)
+        assert np.array_equal(r0, r1) and np.array_equal(tr0, tr1)
+        if k < 29:
+            assert info0 == {}
+        for i in range(2):  # the compiled running metrics are the flight's metrics so far
+            so_far = loud.episode_metrics(i)
+            assert info1["E_max_ft"][i] == so_far["E_max_ft"]
+            assert info1["E_bar_ft"][i] == so_far["E_bar_ft"]
+            assert info1["crashed"][i] == so_far["crashed"]
+            assert info1["time_s"][i] == pytest.approx((k + 1) * loud.control_dt_s, rel=1e-12)
+    assert tr0.all() and set(info0) == {
+        "episode_metrics",
+        "_episode_metrics",
+        "termination_reason",
+        "_termination_reason",
+    }
+    assert info0["episode_metrics"]["E_bar_ft"].tolist() == info1["E_bar_ft"].tolist()

@@ -17,11 +17,10 @@ from lucontrol_env.envs.render import draw_frame, history_row
 from lucontrol_env.model.state import IV
 from lucontrol_env.sim.batch_kernel import step_one
 from lucontrol_env.sim.core import FlightCore
-from lucontrol_env.sim.kernel import STATUS_BAD_ACTION, STATUS_OK, STATUS_REASONS
-from lucontrol_env.sim.layout import FLIGHT, METRIC_CLIPPED
+from lucontrol_env.sim.kernel import STATUS_BAD_ACTION, STATUS_CRASH, STATUS_OK, STATUS_REASONS
+from lucontrol_env.sim.layout import FLIGHT, N_STEP_VALUES
 from lucontrol_env.sim.metrics import (
     episode_summary,
-    running_metrics,
 )
 from lucontrol_env.tasks.references import Reference
 
@@ -29,7 +28,7 @@ __all__ = ["LuFlightEnv"]
 
 
 #: Attributes that are views of the core's arrays (rebuilt on unpickling, never pickled).
-_BOUND_KEYS = ("_table_array", "_flights", "_all_obs", "_terms", "_metrics", "_obs")
+_BOUND_KEYS = ("_table_array", "_flights", "_all_obs", "_values", "_obs")
 
 
 class LuFlightEnv(gym.Env):
@@ -100,8 +99,7 @@ class LuFlightEnv(gym.Env):
         # the compiled one-aircraft step (sim.batch_kernel.step_one) reads these arrays of the core
         self._table_array, self._flights, self._all_obs = core.table.table, core.flights, core.obs
         row = core.flights[0]
-        self._terms = row[FLIGHT.terms]
-        self._metrics = row[FLIGHT.metrics]
+        self._values = row[FLIGHT.out][:N_STEP_VALUES]  # the step's outputs that are numbers
         self._obs = self.core.obs[0]
 
     def __getstate__(self) -> dict[str, Any]:
@@ -154,8 +152,8 @@ class LuFlightEnv(gym.Env):
             raise RuntimeError("the episode has ended: call reset() before step()")
         a = action
         if not (
-            # float64 only: one compiled specialisation (float32 actions are converted, exactly)
-            type(a) is np.ndarray and a.shape == (2,) and a.dtype.char == "d" and a.dtype.isnative
+            # float64 and float32 (converted exactly in the step) have compiled specialisations
+            type(a) is np.ndarray and a.shape == (2,) and a.dtype.char in "fd" and a.dtype.isnative
         ):
             a = _as_action(action)
         status = step_one(self._table_array, self._flights, self._all_obs, a)
@@ -166,20 +164,24 @@ class LuFlightEnv(gym.Env):
         self._steps += 1
         terminated = status != STATUS_OK
         truncated = (not terminated) and self._steps >= self.max_episode_steps
-        reward, r_h, r_theta, r_v, r_smooth, r_terminal = self._terms.tolist()
-        metrics = self._metrics
+        reward, r_h, r_theta, r_v, r_smooth, r_terminal, time_s, e_max, e_bar, clipped = (
+            self._values.tolist()
+        )
         info: dict[str, Any] = {
-            "time_s": self._steps * self.control_dt_s,
+            "time_s": time_s,
             "reward_altitude": r_h,
             "reward_pitch": r_theta,
             "reward_velocity": r_v,
             "reward_smoothness": r_smooth,
             "reward_terminal": r_terminal,
-            "clipped_actions": int(metrics[METRIC_CLIPPED]),
+            "clipped_actions": int(clipped),
             # The benchmark metrics of the flight so far, in every step's info, so that they are
             # there however the episode ends (also on a max_episode_steps truncation by an outer
             # TimeLimit, where SB3's Monitor reads them through info_keywords).
-            **running_metrics(metrics, status),
+            "E_max_ft": e_max,
+            "E_bar_ft": e_bar,
+            "crashed": status == STATUS_CRASH,
+            "departed": terminated and status != STATUS_CRASH,
         }
         if self.render_mode:
             self._history.append(self._history_row())

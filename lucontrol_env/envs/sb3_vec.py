@@ -178,8 +178,11 @@ def make_sb3_vec_env(
         n_envs: Number of environments.
         seed: Seed of the first reset (environment i gets ``seed + i``), or ``None``.
         monitor: Add SB3's ``episode`` records (see :class:`LuSB3VecEnv`).
-        **kwargs: Arguments of the single environment (and ``n_threads``).
+        **kwargs: Arguments of the single environment (and ``n_threads``; ``step_info``, default
+            ``False``: the adapter's infos carry only what SB3 reads, the episode ends).
     """
+    # SB3 reads only the infos of episode ends: the per-step ones are not built unless asked for
+    kwargs.setdefault("step_info", False)
     venv = make_vector_env(n_envs, env_id=env_id, autoreset_mode=AutoresetMode.SAME_STEP, **kwargs)
     env = LuSB3VecEnv(venv, monitor=monitor)
     if seed is not None:

@@ -18,9 +18,12 @@ Autoreset follows Gymnasium 1.x (``metadata["autoreset_mode"]``):
 
 Infos follow Gymnasium's vector convention (a key holds an array over environments, ``_key`` its
 mask): at episode end ``episode_metrics`` (the single env's metrics: E_max, E_bar, Mach error,
-Challenge limits, crash, ...) and ``termination_reason``; at a reset ``perturbation``, ``wind`` and
-``aero_scale``; with ``step_info=True`` (the default) also the reward terms, time and
-clipped-action counts of every step, as a ``SyncVectorEnv`` of single envs gives them.
+Challenge limits, crash, ...) and ``termination_reason``, however the episode ends; at a reset
+``perturbation``, ``wind`` and ``aero_scale``. With ``step_info=True`` also every step's reward
+terms, time, clipped-action count and the metrics of the flight so far, the keys a
+``SyncVectorEnv`` of single envs gives. They are off by default: a step's arrays are computed in
+the compiled step, but a dozen more small arrays per call would cost a step at small N about
+half again its time, for values only a reward study reads.
 
 ``max_episode_steps`` (as ``gym.make_vec(..., max_episode_steps=N)`` passes it) truncates episodes
 after N steps, with the metrics of the flight so far in ``info["episode_metrics"]``
@@ -55,7 +58,6 @@ from lucontrol_env.envs.vector_infos import (
     GeneratorStates,
     episode_infos,
     reset_infos,
-    step_infos,
 )
 from lucontrol_env.model.state import IV
 from lucontrol_env.sim.core import MAX_THREADS, FlightCore
@@ -63,11 +65,12 @@ from lucontrol_env.sim.kernel import STATUS_BAD_ACTION, STATUS_OK, STATUS_REASON
 from lucontrol_env.sim.layout import (
     FLIGHT,
     FLIGHT_ENDED,
-    FLIGHT_REWARD,
     FLIGHT_STATUS,
     FLIGHT_STEPS,
     FLIGHT_TERMINATED,
     FLIGHT_TRUNCATED,
+    N_STEP_VALUES,
+    STEP_OUT,
 )
 from lucontrol_env.sim.metrics import TIME_LIMIT_REASON, episode_summary
 from lucontrol_env.tasks.catalog import (
@@ -79,6 +82,8 @@ from lucontrol_env.tasks.catalog import (
 from lucontrol_env.tasks.scenarios import Perturbation
 
 _OPTION_KEYS = (*EPISODE_OPTION_KEYS, "reset_mask")
+#: The row of the core's step flags that says an aircraft was stepped (not reset instead).
+STEPPED_ROW = STEP_OUT.offset("stepped") - N_STEP_VALUES
 
 
 class LuVectorEnv(VectorEnv):
@@ -90,7 +95,8 @@ class LuVectorEnv(VectorEnv):
             scale, control interval, randomisation, actuator options); a single env's ``config``.
         num_envs: Number of environments N.
         autoreset_mode: Gymnasium's ``AutoresetMode`` (or its value string); default ``NEXT_STEP``.
-        step_info: Also put every step's reward terms, time and clipped-action count in ``info``.
+        step_info: Also put every step's reward terms, time, clipped-action count and running
+            metrics in ``info`` (default off).
         n_threads: Threads of a parallel step (default Numba's current number of threads).
         max_episode_steps: Truncate every episode after this many steps (default: at the end of
             the reference, ``config.max_episode_steps``).
@@ -107,7 +113,7 @@ class LuVectorEnv(VectorEnv):
         num_envs: int,
         *,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
-        step_info: bool = True,
+        step_info: bool = False,
         n_threads: int | None = None,
         max_episode_steps: int | None = None,
     ) -> None:
@@ -147,6 +153,8 @@ class LuVectorEnv(VectorEnv):
         self._table = self.core.table
         self._flights = self.core.flights
         self._obs = self.core.obs
+        self._action_shape = (n, 2)
+        self._values, self._step_flags = self.core.values, self.core.flags  # the step's outputs
         self._generators = GeneratorStates(n)
         self._pending = 0
         self._started = False
@@ -212,22 +220,18 @@ class LuVectorEnv(VectorEnv):
         """
         if not self._started:
             raise RuntimeError("call reset() before step()")
-        a = np.asarray(actions)
-        if a.shape != (self.num_envs, 2):
-            raise ValueError(
-                f"actions must have shape ({self.num_envs}, 2) (stabilator, throttle in [-1, 1] "
-                f"per environment); got {a.shape}"
-            )
-        # float64 only (one compiled specialisation; float32 converts exactly), native byte order
-        if a.dtype.char != "d" or not a.dtype.isnative:
-            a = a.astype(np.float64)
-        if not a.flags.c_contiguous:
-            a = np.ascontiguousarray(a)
+        a = actions
+        if not (
+            # float64 and float32 (converted exactly in the step) have compiled specialisations
+            type(a) is np.ndarray and a.shape == self._action_shape and a.dtype.char in "fd"
+            and a.flags.c_contiguous and a.dtype.isnative
+        ):  # fmt: skip
+            a = self._as_actions(actions)
         if self._pending and not np.isfinite(a).all():  # before the autoresets change anything
             _raise_bad_actions(a)
-        infos: dict[str, Any] = {}
         mode = self.autoreset_mode
         flights = self._flights
+        infos: dict[str, Any] = {}
         if self._pending:
             if mode is AutoresetMode.DISABLED:
                 ended = np.flatnonzero(flights[:, FLIGHT_ENDED])[:10].tolist()
@@ -239,43 +243,79 @@ class LuVectorEnv(VectorEnv):
             index = np.flatnonzero(flights[:, FLIGHT_ENDED])
             infos = self._reset_envs(index, [None] * index.size, {})
             flights[index, FLIGHT_ENDED] = 1.0  # not stepped this call: reward 0, flags cleared
-        stepped = flights[:, FLIGHT_ENDED] == 0.0
-        stepped0 = bool(stepped[0])
         n_done = self.core.step(a, self.n_threads)
         if n_done == STATUS_BAD_ACTION:  # the kernel checked before changing anything
             _raise_bad_actions(a)
-        self.episode_summaries = {}
-        ended_now = flights[:, FLIGHT_ENDED] != 0.0
-        if n_done:
-            ended = np.flatnonzero(ended_now)
-            self.episode_summaries = {int(i): self._summary(int(i)) for i in ended}
-            end_info = episode_infos(
-                self.num_envs, ended, [self.episode_summaries[int(i)] for i in ended]
-            )
-            if mode is AutoresetMode.SAME_STEP:
-                infos["final_obs"] = np.zeros_like(self._obs)
-                infos["final_obs"][ended] = self._obs[ended]
-                infos["_final_obs"] = ended_now.copy()
-                infos["final_info"] = end_info
-                infos["_final_info"] = ended_now.copy()
-            else:
-                infos.update(end_info)
-        snapshot = flights.copy()
-        if self.step_info:
-            infos.update(step_infos(snapshot, stepped, self.control_dt_s))
+        if self.episode_summaries:
+            self.episode_summaries = {}
+        # What the step reported (layout STEP_OUT), one row per output over the environments.
+        values, flags = self._values.copy(), self._step_flags.copy()
         obs = self._obs.copy()
-        rewards = snapshot[:, FLIGHT_REWARD]
-        terminated = snapshot[:, FLIGHT_TERMINATED] != 0.0
-        truncated = snapshot[:, FLIGHT_TRUNCATED] != 0.0
-        if self.render_mode is not None and stepped0:
+        ended = self._end_infos(infos, obs) if n_done else None
+        if self.step_info:  # the single env's step info, in the vector convention
+            reward, r_h, r_theta, r_v, r_smooth, r_terminal, time_s, e_max, e_bar, clipped = values
+            terminated, truncated, stepped, crashed, departed = flags
+            step = {
+                "reward_altitude": r_h, "_reward_altitude": stepped,
+                "reward_pitch": r_theta, "_reward_pitch": stepped,
+                "reward_velocity": r_v, "_reward_velocity": stepped,
+                "reward_smoothness": r_smooth, "_reward_smoothness": stepped,
+                "reward_terminal": r_terminal, "_reward_terminal": stepped,
+                "time_s": time_s, "_time_s": stepped,
+                "clipped_actions": clipped.astype(np.int64), "_clipped_actions": stepped,
+                "E_max_ft": e_max, "_E_max_ft": stepped,
+                "E_bar_ft": e_bar, "_E_bar_ft": stepped,
+                "crashed": crashed, "_crashed": stepped,
+                "departed": departed, "_departed": stepped,
+            }  # fmt: skip
+            if infos:
+                infos.update(step)
+            else:
+                infos = step
+        else:
+            reward, terminated, truncated = values[0], flags[0], flags[1]
+        if self.render_mode is not None and flags[STEPPED_ROW, 0]:
             self._history.append(self._history_row())
-        if n_done and mode is AutoresetMode.SAME_STEP:
+        if ended is not None and mode is AutoresetMode.SAME_STEP:
             infos.update(self._reset_envs(ended, [None] * ended.size, {}))
             obs[ended] = self._obs[ended]
             flights[ended, FLIGHT_ENDED] = 0.0
             n_done = 0
         self._pending = n_done
-        return obs, rewards, terminated, truncated, infos
+        return obs, reward, terminated, truncated, infos
+
+    def _as_actions(self, actions: Any) -> np.ndarray:
+        """``actions`` as a C-contiguous native float64 (N, 2) array; ValueError naming the problem."""
+        a = np.asarray(actions)
+        if a.shape != self._action_shape:
+            raise ValueError(
+                f"actions must have shape ({self.num_envs}, 2) (stabilator, throttle in [-1, 1] "
+                f"per environment); got {a.shape}"
+            )
+        if a.dtype.kind not in "biuf":
+            raise ValueError(
+                f"actions must be real numbers (stabilator, throttle in [-1, 1]); got dtype {a.dtype}"
+            )
+        return np.ascontiguousarray(a, dtype=np.float64)
+
+    def _end_infos(self, infos: dict[str, Any], obs: np.ndarray) -> np.ndarray:
+        """Put the end infos of the environments that ended at this step into ``infos`` (under
+        ``final_info`` with ``final_obs`` from ``obs`` in ``SAME_STEP`` mode); their indices."""
+        ended_now = self._flights[:, FLIGHT_ENDED] != 0.0
+        ended = np.flatnonzero(ended_now)
+        self.episode_summaries = {int(i): self._summary(int(i)) for i in ended}
+        end_info = episode_infos(
+            self.num_envs, ended, [self.episode_summaries[int(i)] for i in ended]
+        )
+        if self.autoreset_mode is AutoresetMode.SAME_STEP:
+            infos["final_obs"] = np.zeros_like(obs)
+            infos["final_obs"][ended] = obs[ended]
+            infos["_final_obs"] = ended_now
+            infos["final_info"] = end_info
+            infos["_final_info"] = ended_now.copy()
+        else:
+            infos.update(end_info)
+        return ended
 
     def render(self) -> np.ndarray | None:  # type: ignore[override]
         """With ``render_mode="rgb_array"``: environment 0's frame (its current episode, drawn as

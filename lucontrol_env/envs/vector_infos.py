@@ -13,21 +13,9 @@ from typing import Any
 import numpy as np
 from gymnasium.utils import seeding
 
-from lucontrol_env.sim.layout import (
-    FLIGHT,
-    FLIGHT_METRICS,
-    FLIGHT_STATUS,
-    FLIGHT_STEPS,
-    FLIGHT_TERMS,
-    METRIC_CLIPPED,
-)
-from lucontrol_env.sim.metrics import running_metrics_batch
 from lucontrol_env.tasks.scenarios import Perturbation
 
 _MASK64 = (1 << 64) - 1
-REWARD_TERM_NAMES = (
-    "reward_altitude", "reward_pitch", "reward_velocity", "reward_smoothness", "reward_terminal",
-)  # fmt: skip
 
 
 class GeneratorStates:
@@ -154,31 +142,3 @@ def reset_infos(
         "aero_scale": scale,
         "_aero_scale": mask,
     }
-
-
-def step_infos(snapshot: np.ndarray, stepped: np.ndarray, dt_s: float) -> dict[str, Any]:
-    """Reward terms, time, clipped-action counts and the running metrics of every environment, in
-    Gymnasium's vector convention, from a snapshot of the flight records taken after the step.
-
-    The values are columns of ``snapshot`` (or arrays computed from them), so the caller hands
-    over a fresh copy that nothing changes afterwards. An environment reset instead of stepped
-    (``stepped`` False) has a fresh record: its reward terms are 0.
-
-    Args:
-        snapshot: Copy of the flight records (N, ``FLIGHT_LEN``) after the step.
-        stepped: Bool mask of the environments stepped (not reset) this call.
-        dt_s: Control interval (s).
-    """
-    infos: dict[str, Any] = {}
-    for c, name in enumerate(REWARD_TERM_NAMES):
-        infos[name] = snapshot[:, FLIGHT_TERMS + 1 + c]
-        infos[f"_{name}"] = stepped
-    infos["time_s"] = snapshot[:, FLIGHT_STEPS] * dt_s
-    infos["_time_s"] = stepped
-    infos["clipped_actions"] = snapshot[:, FLIGHT_METRICS + METRIC_CLIPPED].astype(np.int64)
-    infos["_clipped_actions"] = stepped
-    running = running_metrics_batch(snapshot[:, FLIGHT.metrics], snapshot[:, FLIGHT_STATUS])
-    for key, value in running.items():
-        infos[key] = value
-        infos[f"_{key}"] = stepped
-    return infos

@@ -37,11 +37,13 @@ from lucontrol_env.sim.kernel import (
     reference_from_table,
     wind_row,
     winds_from_table,
+    write_step_outputs,
 )
 from lucontrol_env.sim.layout import (
     FLIGHT_ACTUATOR,
     FLIGHT_ENDED,
     FLIGHT_METRICS,
+    FLIGHT_OUT,
     FLIGHT_PREVIOUS,
     FLIGHT_REWARD,
     FLIGHT_SCALE,
@@ -52,6 +54,9 @@ from lucontrol_env.sim.layout import (
     FLIGHT_X,
     METRIC_EMAX,
     METRIC_PREV,
+    N_STEP_FLAGS,
+    N_STEP_VALUES,
+    PARAM_DT,
     PARAM_DURATION,
     PARAM_GROUND,
     PARAM_REF_DT,
@@ -62,7 +67,7 @@ from lucontrol_env.sim.reference_lookup import reference_at
 
 @njit(cache=True)
 def step_one(t: np.ndarray, flights: np.ndarray, obs: np.ndarray, action: np.ndarray) -> int:
-    """Step aircraft 0 with ``action`` (2,), float64.
+    """Step aircraft 0 with ``action`` (2,), float64 or float32 (converted exactly).
 
     Returns:
         The status of :func:`env_step`, or ``STATUS_BAD_ACTION`` (nothing changed) if the action
@@ -82,7 +87,7 @@ def step_one(t: np.ndarray, flights: np.ndarray, obs: np.ndarray, action: np.nda
 
 
 @njit(cache=True)
-def _step_range(t, flights, obs, actions, lo, hi):  # fmt: skip
+def _step_range(t, flights, obs, actions, values, flags, lo, hi):  # fmt: skip
     m = model_from_table(t)
     ref = reference_from_table(t)
     lower, upper, params = view1(t, SLOT_LOWER), view1(t, SLOT_UPPER), view1(t, SLOT_PARAMS)
@@ -101,15 +106,28 @@ def _step_range(t, flights, obs, actions, lo, hi):  # fmt: skip
             row[FLIGHT_TRUNCATED] = 0.0
             row[FLIGHT_ENDED] = 0.0
             row[FLIGHT_STATUS] = STATUS_OK
+            write_step_outputs(row, params[PARAM_DT], False)
+            _report(row, i, values, flags)
             continue
         a[0] = actions[i, 0]
         a[1] = actions[i, 1]
         env_step(
             m, ref, wind_row(winds, int(row[FLIGHT_WIND])), lower, upper, params, row, a, o[i], work
         )
+        _report(row, i, values, flags)
         if row[FLIGHT_ENDED] != 0.0:
             n_done += 1
     return n_done + 0 * (owned_work.size + owned_action.size)  # keeps the scratch alive to here
+
+
+@njit(cache=True, inline="always")
+def _report(row: np.ndarray, i: int, values: np.ndarray, flags: np.ndarray) -> None:
+    """Copy aircraft ``i``'s step outputs (layout ``STEP_OUT``) into column ``i`` of ``values``
+    (``N_STEP_VALUES``, N) and ``flags`` (``N_STEP_FLAGS``, N), one row per output."""
+    for k in range(N_STEP_VALUES):
+        values[k, i] = row[FLIGHT_OUT + k]
+    for k in range(N_STEP_FLAGS):
+        flags[k, i] = row[FLIGHT_OUT + N_STEP_VALUES + k] != 0.0
 
 
 @njit(cache=True)
@@ -121,20 +139,22 @@ def _all_finite(actions: np.ndarray) -> bool:
 
 
 @njit(cache=True)
-def step_flights(t: np.ndarray, flights: np.ndarray, obs: np.ndarray, actions: np.ndarray) -> int:
+def step_flights(t, flights, obs, actions, values, flags):  # fmt: skip
     """Step every aircraft (serially); see :func:`step_flights_parallel`."""
     if not _all_finite(actions):
         return STATUS_BAD_ACTION
-    return _step_range(t, flights, obs, actions, 0, flights.shape[0])
+    return _step_range(t, flights, obs, actions, values, flags, 0, flights.shape[0])
 
 
 @njit(cache=True, parallel=True)
-def step_flights_parallel(t, flights, obs, actions, n_chunks):  # fmt: skip
+def step_flights_parallel(t, flights, obs, actions, values, flags, n_chunks):  # fmt: skip
     """Step every aircraft, ``n_chunks`` contiguous chunks spread over the threads.
 
     Aircraft whose record has ``ended`` set were reset before the call (next-step autoreset): they
     get reward 0, their end flags are cleared and they are not stepped. Every other aircraft takes
-    one :func:`env_step` with its row of ``actions``.
+    one :func:`env_step` with its row of ``actions``. Each aircraft's step outputs (layout
+    ``STEP_OUT``) are also copied into its column of ``values`` and ``flags``, so the caller turns
+    them into the step's arrays (one row each) with two copies.
 
     Returns:
         The number of aircraft that ended, or ``STATUS_BAD_ACTION`` (nothing changed) if an action
@@ -149,7 +169,7 @@ def step_flights_parallel(t, flights, obs, actions, n_chunks):  # fmt: skip
         lo = c * per
         hi = min(n, lo + per)
         if lo < hi:
-            done[c] = _step_range(t, flights, obs, actions, lo, hi)
+            done[c] = _step_range(t, flights, obs, actions, values, flags, lo, hi)
     return done.sum()
 
 

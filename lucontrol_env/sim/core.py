@@ -54,6 +54,8 @@ from lucontrol_env.sim.kernel import (
 )
 from lucontrol_env.sim.layout import (
     FLIGHT_LEN,
+    N_STEP_FLAGS,
+    N_STEP_VALUES,
     PARAM_DT,
     PARAM_DURATION,
     PARAM_GROUND,
@@ -235,6 +237,11 @@ class FlightCore:
         self._bind_winds()
         self.flights = np.zeros((self.num_flights, FLIGHT_LEN))
         self.obs = np.zeros((self.num_flights, OBS_DIM), dtype=np.float32)
+        #: Every aircraft's outputs of the last :meth:`step`, one row per output (layout
+        #: ``STEP_OUT``): the numbers (``N_STEP_VALUES``, N) and the flags (``N_STEP_FLAGS``, N).
+        self.values = np.zeros((N_STEP_VALUES, self.num_flights))
+        self.flags = np.zeros((N_STEP_FLAGS, self.num_flights), dtype=np.bool_)
+        self._serial = self.num_flights < PARALLEL_MIN_FLIGHTS
         self._cost = np.zeros(2)  # moving average of a step's wall time: serial, parallel
         self._samples = np.zeros(2, dtype=np.int64)
 
@@ -288,12 +295,19 @@ class FlightCore:
         each is tracked (a moving average of the call's wall time) and the cheaper one used, the
         other tried again every ``PROBE_EVERY`` calls.
 
+        Each aircraft's step outputs are in its column of :attr:`values` and :attr:`flags`
+        afterwards.
+
         Returns:
             The number of aircraft that ended, or ``STATUS_BAD_ACTION`` (nothing changed).
         """
-        args: tuple[Any, ...] = (self.table.table, self.flights, self.obs, actions)
-        if self.num_flights < PARALLEL_MIN_FLIGHTS or n_threads == 1:
-            return int(step_flights(*args))
+        if self._serial or n_threads == 1:
+            return int(
+                step_flights(
+                    self.table.table, self.flights, self.obs, actions, self.values, self.flags
+                )
+            )
+        args = (self.table.table, self.flights, self.obs, actions, self.values, self.flags)
         cost, samples = self._cost, self._samples
         if samples.min() < 2:  # the first two calls of each are warm-up and first estimate
             parallel = bool(samples[1] <= samples[0])

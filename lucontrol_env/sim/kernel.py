@@ -47,12 +47,18 @@ from lucontrol_env.sim import reference_lookup as _references
 from lucontrol_env.sim.action import clip_and_map
 from lucontrol_env.sim.layout import (
     FLIGHT_ACTUATOR,
+    FLIGHT_CRASHED,
+    FLIGHT_DEPARTED,
     FLIGHT_ENDED,
     FLIGHT_METRICS,
+    FLIGHT_OUT_CLIPPED,
+    FLIGHT_OUT_EBAR,
+    FLIGHT_OUT_EMAX,
+    FLIGHT_OUT_TIME,
     FLIGHT_PREVIOUS,
-    FLIGHT_REWARD,
     FLIGHT_SCALE,
     FLIGHT_STATUS,
+    FLIGHT_STEPPED,
     FLIGHT_STEPS,
     FLIGHT_TERMINATED,
     FLIGHT_TERMS,
@@ -307,11 +313,29 @@ def env_step(
     terminated = status != STATUS_OK
     truncated = (not terminated) and flight[FLIGHT_STEPS] >= params[PARAM_MAX_STEPS]
     flight[FLIGHT_STATUS] = status
-    flight[FLIGHT_REWARD] = terms[0]
     flight[FLIGHT_TERMINATED] = 1.0 if terminated else 0.0
     flight[FLIGHT_TRUNCATED] = 1.0 if truncated else 0.0
     flight[FLIGHT_ENDED] = 1.0 if (terminated or truncated) else 0.0
+    write_step_outputs(flight, dt_s, True)
     return status
+
+
+@njit(cache=True, inline="always")
+def write_step_outputs(flight: np.ndarray, dt_s: float, stepped: bool) -> None:
+    """Fill the record's step outputs after the reward terms and end flags (layout
+    :data:`~lucontrol_env.sim.layout.STEP_OUT`): the episode time ``steps * dt_s``, E_max,
+    ``E_bar = integral |e_h| dt / t_flown`` (0 before the first step), the clipped-action count and
+    the flags stepped, crashed and departed, from the metrics and the status."""
+    metrics = flight[FLIGHT_METRICS : FLIGHT_METRICS + N_METRICS]
+    flight[FLIGHT_OUT_TIME] = flight[FLIGHT_STEPS] * dt_s
+    flight[FLIGHT_OUT_EMAX] = metrics[METRIC_EMAX]
+    flown = metrics[METRIC_TIME]
+    flight[FLIGHT_OUT_EBAR] = metrics[METRIC_EINT] / flown if flown > 0.0 else 0.0
+    flight[FLIGHT_OUT_CLIPPED] = metrics[METRIC_CLIPPED]
+    status = flight[FLIGHT_STATUS]
+    flight[FLIGHT_STEPPED] = 1.0 if stepped else 0.0
+    flight[FLIGHT_CRASHED] = 1.0 if status == STATUS_CRASH else 0.0
+    flight[FLIGHT_DEPARTED] = 1.0 if (status != STATUS_OK and status != STATUS_CRASH) else 0.0
 
 
 # ------------------------------------------------------------------------------------------------

@@ -7,7 +7,9 @@ plain integers, which Numba freezes into the compiled step.
 
 * :data:`FLIGHT`: one aircraft's row of :attr:`~lucontrol_env.sim.core.FlightCore.flights`: its
   state, actuator positions, previous (clipped) action, episode metrics (:data:`METRICS`), aero
-  scale, reward terms, step count, wind-profile row, termination status, reward and end flags.
+  scale, step count, wind-profile row, termination status, the step's outputs
+  (:data:`STEP_OUT`: reward terms, running metrics, end flags) and the ended flag.
+* :data:`STEP_OUT`: what one step reports, inside a flight row.
 * :data:`METRICS`: the episode metrics inside a flight row.
 * :data:`PARAMS`: the parameters every aircraft of one core shares.
 """
@@ -65,24 +67,46 @@ N_METRICS = METRICS.size
 #: Reward terms: reward, r_h, r_theta, r_V, r_smooth, r_terminal.
 N_TERMS = 6
 
+#: What one step reports, written by the compiled step at its end, one field per info value: the
+#: reward and its terms, the episode time (s), E_max and E_bar of the flight so far (ft), the
+#: clipped-action count, then the flags (1.0 or 0.0) terminated, truncated, stepped (0: reset
+#: instead, by a next-step autoreset), crashed and departed. The vector env turns the N records'
+#: block into its step's arrays with one transposed copy.
+STEP_OUT = Layout(
+    [("reward", 1), ("reward_terms", N_TERMS - 1), ("time_s", 1), ("e_max_ft", 1),
+     ("e_bar_ft", 1), ("clipped", 1), ("terminated", 1), ("truncated", 1), ("stepped", 1),
+     ("crashed", 1), ("departed", 1)]
+)  # fmt: skip
+#: The leading fields of :data:`STEP_OUT` that are numbers; the rest are flags.
+N_STEP_VALUES = STEP_OUT.offset("terminated")
+N_STEP_FLAGS = STEP_OUT.size - N_STEP_VALUES
+
 #: One aircraft's flight record.
 FLIGHT = Layout(
     [("x", 6), ("actuator", 2), ("previous_action", 2), ("metrics", N_METRICS), ("aero_scale", 3),
-     ("terms", N_TERMS), ("steps", 1), ("wind", 1), ("status", 1), ("reward", 1),
-     ("terminated", 1), ("truncated", 1), ("ended", 1)]
+     ("steps", 1), ("wind", 1), ("status", 1), ("out", STEP_OUT.size), ("ended", 1)]
 )  # fmt: skip
 FLIGHT_X = FLIGHT.offset("x")
 FLIGHT_ACTUATOR = FLIGHT.offset("actuator")
 FLIGHT_PREVIOUS = FLIGHT.offset("previous_action")
 FLIGHT_METRICS = FLIGHT.offset("metrics")
 FLIGHT_SCALE = FLIGHT.offset("aero_scale")
-FLIGHT_TERMS = FLIGHT.offset("terms")
 FLIGHT_STEPS = FLIGHT.offset("steps")
 FLIGHT_WIND = FLIGHT.offset("wind")
 FLIGHT_STATUS = FLIGHT.offset("status")
-FLIGHT_REWARD = FLIGHT.offset("reward")
-FLIGHT_TERMINATED = FLIGHT.offset("terminated")
-FLIGHT_TRUNCATED = FLIGHT.offset("truncated")
+FLIGHT_OUT = FLIGHT.offset("out")
+#: The reward terms (reward first): the head of the step's outputs.
+FLIGHT_TERMS = FLIGHT_OUT + STEP_OUT.offset("reward")
+FLIGHT_REWARD = FLIGHT_TERMS
+FLIGHT_OUT_TIME = FLIGHT_OUT + STEP_OUT.offset("time_s")
+FLIGHT_OUT_EMAX = FLIGHT_OUT + STEP_OUT.offset("e_max_ft")
+FLIGHT_OUT_EBAR = FLIGHT_OUT + STEP_OUT.offset("e_bar_ft")
+FLIGHT_OUT_CLIPPED = FLIGHT_OUT + STEP_OUT.offset("clipped")
+FLIGHT_TERMINATED = FLIGHT_OUT + STEP_OUT.offset("terminated")
+FLIGHT_TRUNCATED = FLIGHT_OUT + STEP_OUT.offset("truncated")
+FLIGHT_STEPPED = FLIGHT_OUT + STEP_OUT.offset("stepped")
+FLIGHT_CRASHED = FLIGHT_OUT + STEP_OUT.offset("crashed")
+FLIGHT_DEPARTED = FLIGHT_OUT + STEP_OUT.offset("departed")
 FLIGHT_ENDED = FLIGHT.offset("ended")
 FLIGHT_LEN = FLIGHT.size
 

@@ -57,34 +57,3 @@ def episode_summary(
         "duration_s": duration_s,
         "clipped_actions": int(metrics[METRIC_CLIPPED]),
     }
-
-
-def running_metrics(metrics: np.ndarray, status: int) -> dict[str, Any]:
-    """E_max and E_bar (Eq. 23, over the time flown) in ft of the flight so far, and whether it
-    crashed or departed: the keys SB3's ``Monitor`` records (``info_keywords``)."""
-    flown = float(metrics[METRIC_TIME])
-    return {
-        "E_max_ft": float(metrics[METRIC_EMAX]),
-        "E_bar_ft": float(metrics[METRIC_EINT]) / flown if flown > 0 else 0.0,
-        "crashed": status == STATUS_CRASH,
-        "departed": status not in (STATUS_OK, STATUS_CRASH),
-    }
-
-
-def running_metrics_batch(metrics: np.ndarray, status: np.ndarray) -> dict[str, np.ndarray]:
-    """:func:`running_metrics` of N flights at once: arrays over the flights (``E_max_ft`` a
-    view of ``metrics``).
-
-    Args:
-        metrics: (N, ``N_METRICS``).
-        status: (N,) statuses.
-    """
-    flown = metrics[:, METRIC_TIME]
-    return {
-        "E_max_ft": metrics[:, METRIC_EMAX],
-        "E_bar_ft": np.divide(
-            metrics[:, METRIC_EINT], flown, out=np.zeros(flown.shape[0]), where=flown > 0
-        ),
-        "crashed": status == STATUS_CRASH,
-        "departed": (status != STATUS_OK) & (status != STATUS_CRASH),
-    }
