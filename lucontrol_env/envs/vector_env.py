@@ -72,7 +72,7 @@ from lucontrol_env.sim.layout import (
     N_STEP_VALUES,
     STEP_OUT,
 )
-from lucontrol_env.sim.metrics import TIME_LIMIT_REASON, episode_summary
+from lucontrol_env.sim.metrics import episode_summary_arrays, summaries_as_dicts
 from lucontrol_env.tasks.catalog import (
     CLIMB_ID,
     ENV_IDS,
@@ -159,9 +159,10 @@ class LuVectorEnv(VectorEnv):
         self._pending = 0
         self._started = False
         self._history: list[tuple[float, ...]] = []  # environment 0's, with render_mode
-        #: Metrics of the environments that ended at the last step (env index -> the single env's
-        #: ``info["episode_metrics"]`` dict).
-        self.episode_summaries: dict[int, dict[str, Any]] = {}
+        # The environments that ended at the last step and their metrics (episode_summaries).
+        self._ended: np.ndarray | None = None
+        self._ended_summaries: dict[str, np.ndarray] = {}
+        self._summary_dicts: dict[int, dict[str, Any]] | None = {}
 
     # ------------------------------------------------------------------ Gymnasium API
     def reset(
@@ -205,7 +206,7 @@ class LuVectorEnv(VectorEnv):
         self._flights[index, FLIGHT_ENDED] = 0.0
         self._pending = int(np.count_nonzero(self._flights[:, FLIGHT_ENDED]))
         self._started = True
-        self.episode_summaries = {}
+        self._ended, self._summary_dicts = None, {}
         return self._obs.copy(), infos
 
     def step(
@@ -246,8 +247,8 @@ class LuVectorEnv(VectorEnv):
         n_done = self.core.step(a, self.n_threads)
         if n_done == STATUS_BAD_ACTION:  # the kernel checked before changing anything
             _raise_bad_actions(a)
-        if self.episode_summaries:
-            self.episode_summaries = {}
+        if self._ended is not None:
+            self._ended, self._summary_dicts = None, {}
         # What the step reported (layout STEP_OUT), one row per output over the environments.
         values, flags = self._values.copy(), self._step_flags.copy()
         obs = self._obs.copy()
@@ -303,10 +304,9 @@ class LuVectorEnv(VectorEnv):
         ``final_info`` with ``final_obs`` from ``obs`` in ``SAME_STEP`` mode); their indices."""
         ended_now = self._flights[:, FLIGHT_ENDED] != 0.0
         ended = np.flatnonzero(ended_now)
-        self.episode_summaries = {int(i): self._summary(int(i)) for i in ended}
-        end_info = episode_infos(
-            self.num_envs, ended, [self.episode_summaries[int(i)] for i in ended]
-        )
+        summaries = self._summaries(ended)
+        self._ended, self._ended_summaries, self._summary_dicts = ended, summaries, None
+        end_info = episode_infos(self.num_envs, ended, summaries)
         if self.autoreset_mode is AutoresetMode.SAME_STEP:
             infos["final_obs"] = np.zeros_like(obs)
             infos["final_obs"][ended] = obs[ended]
@@ -345,7 +345,7 @@ class LuVectorEnv(VectorEnv):
 
     def episode_metrics(self, index: int) -> dict[str, Any]:
         """Metrics of environment ``index``'s flight so far (complete at episode end)."""
-        return self._summary(int(index))
+        return summaries_as_dicts(self._summaries(np.array([int(index)])))[0]
 
     def memory_per_env_bytes(self) -> float:
         """Bytes of per-environment arrays divided by N (shared tables and reference excluded)."""
@@ -367,39 +367,59 @@ class LuVectorEnv(VectorEnv):
         offsets = np.empty((k, 6))
         winds = np.empty(k, dtype=np.int64)
         scales = np.empty((k, 3))
-        perts: list[Perturbation] = []
-        for j, i in enumerate(index):
-            if cfg.randomisation is not None:
+        perts: list[Perturbation] | Perturbation
+        if cfg.randomisation is None:
+            # nothing random: one draw for all, the generators are never drawn from (so seeds
+            # change nothing)
+            perts, wind, scale = cfg.draw_episode(None, options)
+            offsets[:] = perts.offset_vector()
+            winds[:] = core.wind_row(wind)
+            scales[:] = scale
+        else:
+            perts = []
+            for j, i in enumerate(index):
                 gen = self._generators.load(int(i), seeds[j])
                 pert, wind, scale = cfg.draw_episode(gen, options)
                 self._generators.store(int(i))
-            else:  # nothing random: the generators are never drawn from, so seeds change nothing
-                pert, wind, scale = cfg.draw_episode(None, options)
-            perts.append(pert)
-            offsets[j] = pert.offset_vector()
-            winds[j] = core.wind_row(wind)
-            scales[j] = scale
+                perts.append(pert)
+                offsets[j] = pert.offset_vector()
+                winds[j] = core.wind_row(wind)
+                scales[j] = scale
         status = core.start(index, offsets, winds, scales)
         if np.any(status != STATUS_OK):
             j = int(np.flatnonzero(status != STATUS_OK)[0])
+            pert = perts if isinstance(perts, Perturbation) else perts[j]
             raise ValueError(
                 f"the perturbed initial state of environment {int(index[j])} is not flyable "
-                f"({STATUS_REASONS[int(status[j])]}); perturbation {perts[j].as_dict()}"
+                f"({STATUS_REASONS[int(status[j])]}); perturbation {pert.as_dict()}"
             )
         if self.render_mode is not None and index[0] == 0:
             self._history = [self._history_row()]
         names = [core.winds.name(int(w)) for w in winds]
         return reset_infos(self.num_envs, index, perts, names, scales)
 
-    def _summary(self, i: int) -> dict[str, Any]:
-        row = self._flights[i]
-        status = int(row[FLIGHT_STATUS])
-        summary = episode_summary(
-            row[FLIGHT.metrics], status, self.reference.duration_s, bool(self.reference.mask[IV])
-        )
-        if status == STATUS_OK and row[FLIGHT_STEPS] < self.reference_steps:
-            summary.update(reason=TIME_LIMIT_REASON, finished=False, within_challenge_limits=False)
-        return summary
+    def _summaries(self, index: np.ndarray) -> dict[str, np.ndarray]:
+        """The episode metrics of the flights ``index`` so far, one array per key (a flight cut
+        short by ``max_episode_steps`` says so)."""
+        rows = self._flights[index]
+        status = rows[:, FLIGHT_STATUS].astype(np.int64)
+        cut_short = (status == STATUS_OK) & (rows[:, FLIGHT_STEPS] < self.reference_steps)
+        return episode_summary_arrays(
+            rows[:, FLIGHT.metrics], status, self.reference.duration_s,
+            bool(self.reference.mask[IV]), cut_short,
+        )  # fmt: skip
+
+    @property
+    def episode_summaries(self) -> dict[int, dict[str, Any]]:
+        """Metrics of the environments that ended at the last step: env index -> the single
+        env's ``info["episode_metrics"]`` dict (built on first use)."""
+        if self._summary_dicts is None:
+            if self._ended is None:
+                self._summary_dicts = {}
+            else:
+                rows = summaries_as_dicts(self._ended_summaries)
+                self._summary_dicts = dict(zip(self._ended.tolist(), rows, strict=True))
+        return self._summary_dicts
 
 
 def _autoreset_mode(value: Any) -> AutoresetMode:

@@ -21,20 +21,17 @@ from lucontrol_env.sim.kernel import (
     INITIAL_X,
     SLOT_ACTION,
     SLOT_INITIAL,
-    SLOT_LOWER,
     SLOT_MASK,
     SLOT_PARAMS,
     SLOT_REF_DDOT,
     SLOT_REF_DOT,
     SLOT_REF_STATE,
-    SLOT_UPPER,
     SLOT_WORK,
     STATUS_BAD_ACTION,
     STATUS_OK,
-    env_step,
+    env_step_on_table,
     flight_status,
     model_from_table,
-    reference_from_table,
     wind_row,
     winds_from_table,
     write_step_outputs,
@@ -79,19 +76,12 @@ def step_one(t: np.ndarray, flights: np.ndarray, obs: np.ndarray, action: np.nda
     a = view1(t, SLOT_ACTION)  # the scratch is held by the core's table
     a[0] = action[0]
     a[1] = action[1]
-    return env_step(
-        model_from_table(t), reference_from_table(t),
-        wind_row(winds_from_table(t), int(row[FLIGHT_WIND])), view1(t, SLOT_LOWER),
-        view1(t, SLOT_UPPER), view1(t, SLOT_PARAMS), row, a, borrow(obs)[0], view2(t, SLOT_WORK),
-    )  # fmt: skip
+    return env_step_on_table(t, row, a, borrow(obs)[0], view2(t, SLOT_WORK))
 
 
 @njit(cache=True)
 def _step_range(t, flights, obs, actions, values, flags, lo, hi):  # fmt: skip
-    m = model_from_table(t)
-    ref = reference_from_table(t)
-    lower, upper, params = view1(t, SLOT_LOWER), view1(t, SLOT_UPPER), view1(t, SLOT_PARAMS)
-    winds = winds_from_table(t)
+    params = view1(t, SLOT_PARAMS)
     f, o = borrow(flights), borrow(obs)
     # The scratch is reached through reference-count-free views; ``owned_*`` own it and are read
     # after the loop, so they outlive them.
@@ -111,9 +101,7 @@ def _step_range(t, flights, obs, actions, values, flags, lo, hi):  # fmt: skip
             continue
         a[0] = actions[i, 0]
         a[1] = actions[i, 1]
-        env_step(
-            m, ref, wind_row(winds, int(row[FLIGHT_WIND])), lower, upper, params, row, a, o[i], work
-        )
+        env_step_on_table(t, row, a, o[i], work)
         _report(row, i, values, flags)
         if row[FLIGHT_ENDED] != 0.0:
             n_done += 1

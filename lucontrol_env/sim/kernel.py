@@ -63,6 +63,7 @@ from lucontrol_env.sim.layout import (
     FLIGHT_TERMINATED,
     FLIGHT_TERMS,
     FLIGHT_TRUNCATED,
+    FLIGHT_WIND,
     FLIGHT_X,
     METRIC_CLIPPED,
     METRIC_EINT,
@@ -243,7 +244,7 @@ def update_metrics(
     return e_h, e_th, e_v
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def env_step(
     m: ModelArrays,
     ref: ReferenceArrays,
@@ -405,3 +406,18 @@ def wind_row(w: WindTableArrays, k: int) -> WindArrays:
     """Row ``k`` of the wind profiles."""
     n = int(w.length[k])
     return WindArrays(int(w.kind[k]), w.altitude_ft[k, :n], w.wind_fps[k, :n])
+
+
+@njit(cache=True)
+def env_step_on_table(t, flight, action, obs, work):  # fmt: skip
+    """:func:`env_step` of one aircraft on the arrays of a flight core's table ``t`` (its model,
+    reference, wind profile ``flight[FLIGHT_WIND]``, limits and parameters), with scratch ``work``.
+
+    The drivers call this, not :func:`env_step` itself: it is compiled once with the step inlined,
+    and its few arguments keep each aircraft's call cheap.
+    """
+    return env_step(
+        model_from_table(t), reference_from_table(t),
+        wind_row(winds_from_table(t), int(flight[FLIGHT_WIND])), view1(t, SLOT_LOWER),
+        view1(t, SLOT_UPPER), view1(t, SLOT_PARAMS), flight, action, obs, work,
+    )  # fmt: skip
