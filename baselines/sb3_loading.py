@@ -1,10 +1,12 @@
 """Load a saved Stable-Baselines3 model as a policy that flies on raw LuControl observations.
 
-A model ``NAME.zip`` may have beside it ``NAME_vecnormalize.pkl`` (the VecNormalize statistics it
-was trained with) and ``NAME.json`` (the metadata :mod:`baselines.rl.train` writes: algorithm,
-control interval, env kwargs, ...). :func:`load_sb3_policy` checks the file, the library version
-and the spaces, and returns an :class:`SB3Policy` whose ``predict`` standardises the observation
-with the shipped statistics,
+A model ``NAME.zip`` has beside it ``NAME.json`` (the metadata :mod:`baselines.rl.train` writes:
+algorithm, control interval, action map, env kwargs, ...; required and checked, see
+:mod:`baselines.agent_metadata`) and, if it was trained with VecNormalize,
+``NAME_vecnormalize.pkl`` (its statistics). :func:`load_sb3_policy` checks the file, the library
+version, the spaces, the metadata and the statistics (refusing each in one line), warns when the
+metadata names other airframe tables, and returns an :class:`SB3Policy` whose ``predict``
+standardises the observation with the shipped statistics,
 
     o_n = clip((o - mean) / sqrt(var + eps), -clip_obs, clip_obs),
 
@@ -27,7 +29,10 @@ from typing import Any
 
 import numpy as np
 
+from baselines.agent_metadata import check_agent_metadata, metadata_control_dt_s
+from lucontrol_env.envs.config import DEFAULT_CONTROL_DT_S
 from lucontrol_env.envs.wrappers import incremental_to_env_action
+from lucontrol_env.model.provenance import warn_if_other_model
 from lucontrol_env.sim.observation import OBS_DIM, as_observation_batch
 
 VECNORM_SUFFIX = "_vecnormalize.pkl"
@@ -65,7 +70,7 @@ class SB3Policy:
         path: The zip it came from.
         normalization: The observation statistics applied in ``predict`` (or ``None``).
         control_dt_s: The control interval (s) it was trained at, or ``None`` if unknown.
-        metadata: The metadata JSON beside the model (empty if none).
+        metadata: The agent's checked metadata (the JSON beside the model).
     """
 
     def __init__(
@@ -81,31 +86,10 @@ class SB3Policy:
         self.path = path
         self.normalization = normalization
         self.metadata = metadata
-        env_kwargs = metadata.get("env_kwargs") or {}
-        dt = metadata.get(
-            "control_dt_s", env_kwargs.get("control_dt_s") if isinstance(env_kwargs, dict) else None
-        )
-        if dt is not None and (
-            isinstance(dt, bool) or not isinstance(dt, (int, float)) or not 0 < dt <= 1
-        ):
-            raise ValueError(
-                f"{path}: control_dt_s in its metadata must be in (0, 1] s; got {dt!r}"
-            )
+        dt = metadata_control_dt_s(metadata)
         self.control_dt_s: float | None = float(dt) if dt is not None else None
         transform = metadata.get("action_transform")
-        if transform is not None and (
-            not isinstance(transform, dict) or transform.get("kind") != "incremental"
-        ):
-            raise ValueError(
-                f"{path}: unknown action_transform {transform!r} in its metadata; allowed: "
-                'null or {"kind": "incremental", "gain": g}'
-            )
-        self.increment_gain: float | None = None
-        if transform:
-            gain = transform.get("gain")
-            if isinstance(gain, bool) or not isinstance(gain, (int, float)):
-                raise ValueError(f"{path}: action_transform gain must be a number; got {gain!r}")
-            self.increment_gain = float(gain)
+        self.increment_gain: float | None = float(transform["gain"]) if transform else None
 
     def predict(
         self,
@@ -200,9 +184,22 @@ def _load_normalization(path: Path, expect: bool) -> ObsNormalization | None:
             vecnorm = pickle.load(fh)  # noqa: S301 - files we ship beside the model
     except Exception as exc:  # noqa: BLE001 - any unpickling failure means a bad file
         raise ValueError(f"{stats} is truncated or corrupt ({exc})") from exc
-    if not getattr(vecnorm, "norm_obs", False):
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    if not isinstance(vecnorm, VecNormalize):
+        kind = f"{type(vecnorm).__module__}.{type(vecnorm).__qualname__}"
+        raise ValueError(
+            f"{stats} holds a {kind}, not the VecNormalize statistics the agent was trained "
+            f"with; put the {VECNORM_SUFFIX} saved with {path.name} beside it"
+        )
+    if not vecnorm.norm_obs:
         return None
     rms = vecnorm.obs_rms
+    if isinstance(rms, dict):
+        raise ValueError(
+            f"{stats} holds statistics for a dict observation space ({sorted(rms)}); LuControl "
+            f"envs give one array of shape ({OBS_DIM},)"
+        )
     mean, var = np.asarray(rms.mean, dtype=np.float64), np.asarray(rms.var, dtype=np.float64)
     if mean.shape != (OBS_DIM,):
         raise ValueError(
@@ -212,17 +209,55 @@ def _load_normalization(path: Path, expect: bool) -> ObsNormalization | None:
     return ObsNormalization(mean, var, float(vecnorm.clip_obs), float(vecnorm.epsilon))
 
 
-def load_sb3_policy(path: str | Path, device: str = "cpu") -> SB3Policy:
+def read_metadata(path: Path) -> dict[str, Any] | None:
+    """The checked metadata ``<stem>.json`` beside the model ``path``
+    (:func:`baselines.agent_metadata.check_agent_metadata`), ``None`` if there is none.
+
+    Raises:
+        ValueError: it is not JSON, or a value in it is not allowed.
+    """
+    meta_path = path.with_suffix(".json")
+    if not meta_path.is_file():
+        return None
+    try:
+        metadata = json.loads(meta_path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{meta_path} is not valid JSON ({exc})") from exc
+    except UnicodeDecodeError:
+        raise ValueError(f"{meta_path} is not a text file") from None
+    return check_agent_metadata(metadata, str(meta_path))
+
+
+def _no_metadata(path: Path) -> FileNotFoundError:
+    """The refusal of a model without metadata: how it acts is unknown."""
+    return FileNotFoundError(
+        f"{path} has no metadata {path.with_suffix('.json').name} beside it, so how it acts is "
+        f"unknown (it would fly at {DEFAULT_CONTROL_DT_S:g} s with absolute actions); put the "
+        f"model.json that lucontrol train wrote beside it as {path.with_suffix('.json').name}, "
+        "or write one with control_dt_s and action_transform"
+    )
+
+
+def load_sb3_policy(
+    path: str | Path, device: str = "cpu", metadata: dict[str, Any] | None = None
+) -> SB3Policy:
     """Load ``path`` (an SB3 ``.zip``) as an :class:`SB3Policy`.
 
     Args:
         path: The model file.
         device: Torch device for inference.
+        metadata: The agent's metadata (``control_dt_s``, ``action_transform``, ...), for a model
+            that has no ``<stem>.json`` beside it; by default that file is read.
+
+    An agent whose metadata names other airframe tables (or another lucontrol version) flies
+    with an :class:`lucontrol_env.model.provenance.OtherModelWarning` naming both.
 
     Raises:
-        FileNotFoundError: If the file (or the statistics its metadata requires) is missing.
+        FileNotFoundError: If the file, its metadata, or the statistics its metadata requires
+            are missing.
         ValueError: A truncated or corrupt zip, a model saved by an incompatible library version,
-            or one whose observation/action spaces do not match LuControl's (40,) / (2,).
+            one whose observation/action spaces do not match LuControl's (40,) / (2,), metadata
+            with a value that is not allowed, or statistics that are not VecNormalize's.
         ImportError: If Stable-Baselines3 is not installed.
     """
     path = Path(path)
@@ -230,26 +265,16 @@ def load_sb3_policy(path: str | Path, device: str = "cpu") -> SB3Policy:
         raise FileNotFoundError(f"model file {path} not found")
     installed = _installed_sb3()
     data, saved = _read_zip(path)
-    meta_path = path.with_suffix(".json")
-    metadata: dict[str, Any] = {}
-    if meta_path.is_file():
-        try:
-            metadata = json.loads(meta_path.read_text())
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"{meta_path} is not valid JSON ({exc})") from exc
-        except UnicodeDecodeError:
-            raise ValueError(f"{meta_path} is not a text file") from None
-        if not isinstance(metadata, dict):
-            raise ValueError(
-                f"{meta_path} must hold a JSON object of metadata (algo, control_dt_s, ...); got a "
-                f"JSON {type(metadata).__name__}"
-            )
+    if metadata is not None:
+        metadata = check_agent_metadata(metadata, str(path))
+    else:
+        metadata = read_metadata(path)
     if saved and saved.split(".")[0] != installed.split(".")[0]:
         raise ValueError(
             f"{path} was saved with Stable-Baselines3 {saved}; installed is {installed} "
             f"(major versions differ): install stable-baselines3=={saved}"
         )
-    algo = _algo_name(data, metadata, path)
+    algo = _algo_name(data, metadata or {}, path)
     import stable_baselines3
 
     cls = getattr(stable_baselines3, algo, None)
@@ -272,5 +297,8 @@ def load_sb3_policy(path: str | Path, device: str = "cpu") -> SB3Policy:
             f"{path} is a model for observations {obs_shape} and actions {act_shape}; LuControl "
             f"envs have observations ({OBS_DIM},) and actions (2,)"
         )
-    normalization = _load_normalization(path, expect=metadata.get("normalize") is not None)
+    if metadata is None:  # refused after the checks of the file itself, which say more
+        raise _no_metadata(path)
+    normalization = _load_normalization(path, expect=metadata.get("normalize") not in (None, False))
+    warn_if_other_model(metadata, f"agent {path.name}")
     return SB3Policy(model, algo, path, normalization, metadata)

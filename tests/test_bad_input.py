@@ -24,6 +24,7 @@ from cli_run import run_lucontrol
 import lucontrol_env
 from lucontrol_env.model.airframe import MANIFEST_FILE, TABLES_FILE, TableFileError, load_airframe
 from lucontrol_env.model.integrate import simulate
+from lucontrol_env.model.provenance import model_stamp
 from lucontrol_env.tasks import climb_data
 from lucontrol_env.tasks.climb_data import load_climb_reference, save_climb_reference, tabulate
 
@@ -295,6 +296,9 @@ def model_files(tmp_path_factory):
     d = tmp_path_factory.mktemp("models")
     small = {"n_steps": 16, "batch_size": 16, "device": "cpu", "policy_kwargs": {"net_arch": [8]}}
     PPO("MlpPolicy", gym.make(ENV, control_dt_s=0.5), **small).save(d / "good.zip")
+    # How it acts: trained at 0.5 s on absolute actions.
+    meta = {"control_dt_s": 0.5, "action_transform": None, **model_stamp()}
+    (d / "good.json").write_text(json.dumps(meta))
     PPO("MlpPolicy", "Pendulum-v1", **small).save(d / "pendulum.zip")
     raw = (d / "good.zip").read_bytes()
     (d / "truncated.zip").write_bytes(raw[: len(raw) // 2])

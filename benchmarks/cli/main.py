@@ -4,7 +4,8 @@ Every subcommand is one module of :mod:`benchmarks.cli` with ``register(subparse
 :data:`COMMANDS` (the one table of subcommands; nothing is discovered). Only the module of the
 subcommand being run is imported, so ``lucontrol fly`` never loads the training stack. Bad
 arguments or inputs (including files that cannot be read or written) get one line on stderr and
-exit code 2, never a traceback (set ``LUCONTROL_DEBUG=1`` to see one).
+exit code 2, never a traceback (set ``LUCONTROL_DEBUG=1`` to see one). A warning is one line too,
+``lucontrol <command>: warning: ...``, each distinct one printed once.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import re
 import signal
 import sys
 import threading
+import warnings
 from collections.abc import Sequence
 from typing import Any
 
@@ -164,6 +166,19 @@ def _library_user_errors() -> tuple[type[Exception], ...]:
     return (GymnasiumError,)
 
 
+def _one_line_warnings(command: str) -> Any:
+    """A ``warnings.showwarning`` that writes each distinct warning once, on one line."""
+    seen: set[str] = set()
+
+    def show(message: Any, category: Any, filename: str, lineno: int, *rest: Any) -> None:
+        text = str(message).splitlines()[0] if str(message) else category.__name__
+        if text not in seen:
+            seen.add(text)
+            sys.stderr.write(f"lucontrol {command}: warning: {text}\n")
+
+    return show
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -173,6 +188,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         UsageError, ValueError, OSError, ImportError, *_library_user_errors(),
     )  # fmt: skip
     previous = None
+    shown = warnings.showwarning
+    if not os.environ.get("LUCONTROL_DEBUG"):
+        warnings.showwarning = _one_line_warnings(args.command)
     if threading.current_thread() is threading.main_thread():
         previous = signal.signal(signal.SIGTERM, _raise_terminated)
     try:
@@ -190,5 +208,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.stderr.write("lucontrol: interrupted\n")
         return 130
     finally:
+        warnings.showwarning = shown
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)

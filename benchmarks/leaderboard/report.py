@@ -271,7 +271,10 @@ lucontrol leaderboard --no-defaults --policy lu3 --policy mypackage.mymodule:my_
 ```
 
 A `.zip` saved by `lucontrol train` finds its `model_vecnormalize.pkl` and `model.json` beside
-it (observation statistics, control interval, action map). Train one with
+it (observation statistics, control interval, action map). A model flies only with that metadata,
+checked: a zip from elsewhere needs a `NAME.json` beside it with at least `control_dt_s` and
+`action_transform` (`null` for absolute actions), and an agent whose `tables_sha256` or
+`lucontrol_version` names another model flies with a one-line warning naming both. Train one with
 `lucontrol train --algo ppo --env LuClimb-v0 --timesteps 1000000 --seed 0`; the hyperparameters
 are RL Zoo files (`baselines/rl/hyperparams/`), so
 `python -m rl_zoo3.train --algo sac --env LuClimb-v0 --gym-packages lucontrol_env --conf-file
