@@ -1,4 +1,5 @@
-"""Training callbacks: episode metrics to TensorBoard, and atomic, resumable checkpoints."""
+"""Training callbacks: episode metrics to TensorBoard, atomic, resumable checkpoints, and
+evaluations at the same global steps whether or not a run was resumed."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
 from baselines.rl.wrappers import METRIC_KEYS
 from lucontrol_env.io import atomic_write_bytes, atomic_write_text
@@ -43,6 +44,60 @@ class EpisodeMetricsCallback(BaseCallback):
             name = {"crashed": "crash_rate", "departed": "departure_rate"}.get(key, key)
             self.logger.record(f"episode/{name}", float(values.mean()))
         self._rows = []
+
+
+class ResumableEvalCallback(EvalCallback):
+    """SB3's ``EvalCallback`` counted in the run's global steps.
+
+    SB3's callback evaluates every ``eval_freq`` of its own calls, counted from the start of
+    ``learn``, and writes ``evaluations.npz`` from what it evaluated since then. A resumed run
+    would evaluate at other steps than an uninterrupted one (or never, if less than ``eval_freq``
+    calls are left) and overwrite the earlier evaluations. This one starts its call count at the
+    model's ``num_timesteps // n_envs`` (the calls an uninterrupted run had made by then), and
+    carries on the ``evaluations.npz`` (and best mean reward) of the evaluations up to the
+    resumed checkpoint, dropping any a killed run made after it (they are evaluated again).
+    ``evaluations.npz`` is written through a temporary file and a rename, so a kill never leaves
+    it cut short.
+    """
+
+    def _on_step(self) -> bool:
+        if self.log_path is None:
+            return super()._on_step()
+        final = Path(self.log_path + ".npz")
+        tmp = final.with_name(f".{final.stem}.tmp")
+        self.log_path = str(tmp)  # np.savez adds ".npz"
+        try:
+            going_on = super()._on_step()
+        finally:
+            self.log_path = str(final.with_suffix(""))
+        written = tmp.with_name(tmp.name + ".npz")
+        if written.exists():
+            os.replace(written, final)
+        return going_on
+
+    def _init_callback(self) -> None:
+        super()._init_callback()
+        start = int(self.model.num_timesteps)
+        self.n_calls = start // self.training_env.num_envs
+        if start > 0 and self.log_path is not None:
+            self._carry_on(Path(self.log_path + ".npz"), start)
+
+    def _carry_on(self, path: Path, start: int) -> None:
+        """Read the evaluations made up to ``start`` from ``path`` (none if unreadable)."""
+        try:
+            with np.load(path) as saved:
+                steps = saved["timesteps"].tolist()
+                results, lengths = saved["results"].tolist(), saved["ep_lengths"].tolist()
+                successes = saved["successes"].tolist() if "successes" in saved else []
+        except (OSError, KeyError, ValueError, EOFError):
+            return  # none yet, or a file a kill cut short: the evaluations start again here
+        keep = [i for i, t in enumerate(steps) if t <= start]
+        self.evaluations_timesteps = [int(steps[i]) for i in keep]
+        self.evaluations_results = [results[i] for i in keep]
+        self.evaluations_length = [lengths[i] for i in keep]
+        self.evaluations_successes = [successes[i] for i in keep if i < len(successes)]
+        if self.evaluations_results:
+            self.best_mean_reward = max(float(np.mean(r)) for r in self.evaluations_results)
 
 
 def _model_bytes(model: Any) -> bytes:

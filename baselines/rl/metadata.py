@@ -1,4 +1,5 @@
-"""What is recorded beside every trained model: versions, command, budget, env kwargs, results."""
+"""What is recorded beside every trained model: versions, command, budget, env kwargs, results
+(the model stamp itself comes from :func:`lucontrol_env.model.provenance.model_stamp`)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,6 @@ from importlib import metadata as importlib_metadata
 from typing import Any
 
 from baselines.rl.config import TrainConfig
-from lucontrol_env.model.airframe import load_airframe
 
 _PACKAGES = ("lucontrol", "stable-baselines3", "torch", "gymnasium", "numpy", "numba", "rl_zoo3")
 
@@ -21,14 +21,6 @@ def library_versions() -> dict[str, str]:
         except importlib_metadata.PackageNotFoundError:
             out[name] = "not installed"
     return out
-
-
-def tables_sha256() -> str | None:
-    """SHA-256 of the shipped airframe tables the model was trained on."""
-    try:
-        return load_airframe().tables_sha256
-    except Exception:  # noqa: BLE001 - metadata must not fail training
-        return None
 
 
 def train_command(cfg: TrainConfig, timesteps: int) -> str:

@@ -21,8 +21,12 @@ The wrapper stack, from the inside out (each env copy):
 A run directory ``<out>/<env>__<algo>__<seed>__<time>/`` holds ``config.json``, ``tb/``
 (TensorBoard), ``monitor/``, ``checkpoints/`` (atomic, with ``latest.json``), ``eval/``
 (EvalCallback's ``evaluations.npz`` and ``best_model.zip``) and, at the end, ``model.zip``,
-``model_vecnormalize.pkl`` and ``model.json`` (the metadata). ``resume=True`` continues the newest
-such run from its last complete checkpoint (model, replay buffer, VecNormalize statistics).
+``model_vecnormalize.pkl`` and ``model.json`` (the metadata), and ``hyperparams.json`` (what each
+part of the run trained with). The folder is the run's own (:mod:`baselines.rl.runs`: created
+exclusively, locked while it trains). ``resume=True`` continues the newest such run from its last
+complete checkpoint (model, replay buffer, VecNormalize statistics), applying the hyperparameters
+a checkpoint can take and refusing the others (:mod:`baselines.rl.resume`); its evaluations fall
+on the same global steps as an uninterrupted run's.
 """
 
 from __future__ import annotations
@@ -30,7 +34,6 @@ from __future__ import annotations
 import json
 import pickle
 import shutil
-import sys
 import time
 from dataclasses import dataclass
 from functools import partial
@@ -42,18 +45,22 @@ import gymnasium as gym
 from baselines.rl.callbacks import (
     AtomicCheckpointCallback,
     EpisodeMetricsCallback,
+    ResumableEvalCallback,
     latest_checkpoint,
-    salvage_checkpoint,
     save_checkpoint,
 )
 from baselines.rl.config import TrainConfig
-from baselines.rl.hp_checks import check_algo_kwargs
-from baselines.rl.metadata import (
-    jsonable_hyperparams,
-    library_versions,
-    tables_sha256,
-    train_command,
+from baselines.rl.hp_checks import check_algo_kwargs, constructor_defaults
+from baselines.rl.metadata import jsonable_hyperparams, library_versions, train_command
+from baselines.rl.resume import (
+    changes,
+    check_resume_changes,
+    entry_hyperparams,
+    read_parts,
+    record_part,
+    recorded_hyperparams,
 )
+from baselines.rl.runs import claim_run_dir, hold_run_lock, resume_point
 from baselines.rl.vec_wrappers import VEC_EQUIVALENTS
 from baselines.rl.wrappers import (
     INCREMENT_GAIN,
@@ -66,6 +73,7 @@ from baselines.rl.zoo import ZooEntry, import_object, read_entry, split_entry
 from lucontrol_env.envs.config import DEFAULT_CONTROL_DT_S
 from lucontrol_env.envs.sb3_vec import make_sb3_vec_env
 from lucontrol_env.io import atomic_write_bytes, atomic_write_text, to_jsonable
+from lucontrol_env.model.provenance import model_stamp
 
 if TYPE_CHECKING:
     from stable_baselines3.common.base_class import BaseAlgorithm
@@ -234,31 +242,29 @@ def _normalized(venv: Any, entry: ZooEntry, stats_path: Path | None, training: b
     return env
 
 
-def find_run_dir(cfg: TrainConfig, needs_vecnormalize: bool = False) -> Path:
-    """The run directory to resume: ``run_name`` if given, else the newest run of this
-    env/algo/seed under ``out_dir`` that has a checkpoint (a complete one, or what a run killed
-    during its first checkpoint left, see :func:`salvage_checkpoint`)."""
-    out = Path(cfg.out_dir)
-    if cfg.run_name:
-        candidates = [out / cfg.run_name]
-    else:
-        candidates = sorted(
-            (p for p in out.glob(f"{cfg.run_prefix()}__*") if p.is_dir()),
-            key=lambda p: p.name.rsplit("__", 1)[-1],
-            reverse=True,
-        )
-    for run in candidates:
-        if latest_checkpoint(run / "checkpoints") is not None:
-            return run
-        if salvage_checkpoint(run / "checkpoints", needs_vecnormalize) is not None:
-            return run
-    raise FileNotFoundError(
-        f"nothing to resume: no run {cfg.run_name or cfg.run_prefix() + '__*'} with a checkpoint "
-        f"under {out}"
-    )
+def _resume_kwargs(cfg: TrainConfig, entry: ZooEntry, apply: list[str]) -> dict[str, Any]:
+    """The arguments SB3's ``load`` sets on the checkpoint's model: the action noise, and the
+    hyperparameters a resume changes (``apply``, by their names in the entry), with the
+    constructor's default for one the entry no longer gives."""
+    defaults = constructor_defaults(algo_class(cfg.algo))
+    kwargs = {k: v for k, v in entry.algo_kwargs.items() if k == "action_noise"}
+    for key in apply:
+        if key in ("noise_type", "noise_std"):
+            kwargs["action_noise"] = entry.algo_kwargs.get("action_noise")
+        else:
+            kwargs[key] = entry.algo_kwargs.get(key, defaults.get(key))
+    return kwargs
 
 
-def _build_model(cfg: TrainConfig, entry: ZooEntry, venv: Any, run_dir: Path, ckpt: dict | None):
+def _build_model(
+    cfg: TrainConfig,
+    entry: ZooEntry,
+    venv: Any,
+    run_dir: Path,
+    ckpt: dict | None,
+    apply: list[str],
+) -> Any:
+    """A new model, or the checkpoint's with the hyperparameters ``apply`` names changed."""
     cls = algo_class(cfg.algo)
     tb = str(run_dir / "tb") if cfg.tensorboard else None
     if ckpt is None:
@@ -270,7 +276,7 @@ def _build_model(cfg: TrainConfig, entry: ZooEntry, venv: Any, run_dir: Path, ck
             verbose=cfg.verbose,
             **entry.algo_kwargs,
         )
-    kwargs = {k: v for k, v in entry.algo_kwargs.items() if k == "action_noise"}
+    kwargs = _resume_kwargs(cfg, entry, apply)
     model = cls.load(str(ckpt["model"]), env=venv, device=cfg.device, tensorboard_log=tb, **kwargs)
     if "replay_buffer" in ckpt and hasattr(model, "load_replay_buffer"):
         model.load_replay_buffer(str(ckpt["replay_buffer"]))
@@ -278,12 +284,10 @@ def _build_model(cfg: TrainConfig, entry: ZooEntry, venv: Any, run_dir: Path, ck
 
 
 def _callbacks(cfg: TrainConfig, entry: ZooEntry, run_dir: Path, n_envs: int, wall_s: float):
-    from stable_baselines3.common.callbacks import EvalCallback
-
     ckpt = AtomicCheckpointCallback(
         cfg.checkpoint_freq, run_dir / "checkpoints", wall_time_offset_s=wall_s
     )
-    callbacks: list[Any] = [ckpt, EpisodeMetricsCallback()]
+    callbacks: list[Any] = [EpisodeMetricsCallback()]
     for name in entry.callbacks:
         if name.endswith("EpisodeMetricsCallback"):
             continue
@@ -296,7 +300,7 @@ def _callbacks(cfg: TrainConfig, entry: ZooEntry, run_dir: Path, n_envs: int, wa
         )
         eval_env = _normalized(eval_venv, entry, None, training=False)
         callbacks.append(
-            EvalCallback(
+            ResumableEvalCallback(
                 eval_env,
                 n_eval_episodes=max(cfg.n_eval_episodes, n_eval),
                 eval_freq=max(cfg.eval_freq // n_envs, 1),
@@ -306,11 +310,31 @@ def _callbacks(cfg: TrainConfig, entry: ZooEntry, run_dir: Path, n_envs: int, wa
                 verbose=cfg.verbose,
             )
         )
+    # Last: a checkpoint at a step that is also an evaluation step follows that evaluation, so
+    # a run resumed from it has every evaluation an uninterrupted run made by then.
+    callbacks.append(ckpt)
     return ckpt, callbacks
+
+
+def _plan_resume(
+    cfg: TrainConfig, entry: ZooEntry, run_dir: Path
+) -> tuple[list[dict[str, Any]], dict[str, list[Any]]]:
+    """The run's recorded parts and what this resume changes (refused if it cannot)."""
+    parts = read_parts(run_dir)
+    before = recorded_hyperparams(
+        run_dir, parts, lambda saved: entry_hyperparams(load_entry(saved))
+    )
+    changed = changes(before, entry_hyperparams(entry))
+    check_resume_changes(cfg.algo, run_dir.name, changed)
+    return parts, changed
 
 
 def train(cfg: TrainConfig) -> TrainResult:
     """Train (or resume) one run; write the model, its statistics and metadata.
+
+    A fresh run trains in a folder of its own (:func:`baselines.rl.runs.claim_run_dir`); a
+    resume applies the hyperparameters it may change and refuses the others
+    (:mod:`baselines.rl.resume`); either holds the run's lock while it trains.
 
     Args:
         cfg: The run's configuration.
@@ -320,42 +344,44 @@ def train(cfg: TrainConfig) -> TrainResult:
 
     Raises:
         FileNotFoundError: ``resume`` without a run to resume, or a missing hyperparameter file.
-        ValueError: A bad configuration or hyperparameter entry.
+        ValueError: A bad configuration or hyperparameter entry, a resume that changes what the
+            checkpoint cannot take, or a run folder another process trains in.
     """
     import torch
-    from stable_baselines3.common.callbacks import CallbackList
 
     torch.set_num_threads(cfg.torch_threads)
     entry = load_entry(cfg)
+    if cfg.resume:
+        run_dir, ckpt = resume_point(cfg, needs_vecnormalize=entry.normalize is not None)
+        with hold_run_lock(run_dir):
+            parts, changed = _plan_resume(cfg, entry, run_dir)
+            return _train_in(cfg, entry, run_dir, ckpt, False, (parts, changed))
+    run_dir, fresh = claim_run_dir(cfg)
+    with hold_run_lock(run_dir):
+        return _train_in(cfg, entry, run_dir, None, fresh, ([], {}))
+
+
+def _train_in(
+    cfg: TrainConfig,
+    entry: ZooEntry,
+    run_dir: Path,
+    ckpt: dict[str, Any] | None,
+    fresh: bool,
+    plan: tuple[list[dict[str, Any]], dict[str, list[Any]]],
+) -> TrainResult:
+    """Train in ``run_dir`` (its lock held): from scratch, or on from ``ckpt`` with the changes
+    of ``plan`` (the run's recorded parts, the changed hyperparameters)."""
+    from stable_baselines3.common.callbacks import CallbackList
+
     total = int(cfg.total_timesteps or entry.n_timesteps)
     n_envs = entry.n_envs
-
-    ckpt = None
-    fresh = False
-    if cfg.resume:
-        run_dir = find_run_dir(cfg, needs_vecnormalize=entry.normalize is not None)
-        ckpt = latest_checkpoint(run_dir / "checkpoints") or salvage_checkpoint(
-            run_dir / "checkpoints", needs_vecnormalize=entry.normalize is not None
-        )
-        if ckpt and ckpt.get("salvaged"):
-            lost = list(ckpt["missing"])
-            if cfg.algo in ("sac", "td3") and "replay_buffer" not in ckpt and not lost:
-                lost.append("replay buffer")
-            sys.stderr.write(
-                f"resuming {run_dir.name} from {ckpt['model'].name}, the checkpoint the run was "
-                f"writing when it stopped" + (f"; lost: {', '.join(lost)}" if lost else "") + "\n"
-            )
-    else:
-        run_dir = Path(cfg.out_dir) / (cfg.run_name or cfg.default_run_name())
-        if (run_dir / "checkpoints" / "latest.json").exists():
-            raise ValueError(f"run {run_dir} exists already; pass --resume to continue it")
-        fresh = not run_dir.exists()
-    run_dir.mkdir(parents=True, exist_ok=True)
+    start = int(ckpt["timesteps"]) if ckpt else 0
     try:
         atomic_write_text(run_dir / "config.json", json.dumps(to_jsonable(cfg.to_dict()), indent=2))
         venv = make_vec_env(cfg, entry, n_envs, cfg.seed, run_dir / "monitor")
         venv = _normalized(venv, entry, ckpt.get("vecnormalize") if ckpt else None, training=True)
-        model = _build_model(cfg, entry, venv, run_dir, ckpt)
+        model = _build_model(cfg, entry, venv, run_dir, ckpt, list(plan[1]))
+        parts = record_part(run_dir, plan[0], start, entry_hyperparams(entry), plan[1])
     except Exception as exc:
         if fresh:  # a run that never started leaves no folder behind
             shutil.rmtree(run_dir, ignore_errors=True)
@@ -389,7 +415,7 @@ def train(cfg: TrainConfig) -> TrainResult:
         raise
     wall = ckpt_cb.wall_time_s if remaining > 0 else wall_before
     save_checkpoint(model, run_dir / "checkpoints", int(model.num_timesteps), wall_time_s=wall)
-    return finish_run(cfg, entry, model, run_dir, wall)
+    return finish_run(cfg, entry, model, run_dir, wall, parts)
 
 
 def save_model_files(model: Any, path: Path) -> Path:
@@ -407,9 +433,17 @@ def save_model_files(model: Any, path: Path) -> Path:
 
 
 def finish_run(
-    cfg: TrainConfig, entry: ZooEntry, model: Any, run_dir: Path, wall_time_s: float
+    cfg: TrainConfig,
+    entry: ZooEntry,
+    model: Any,
+    run_dir: Path,
+    wall_time_s: float,
+    parts: list[dict[str, Any]] | None = None,
 ) -> TrainResult:
-    """Save ``model.zip`` (+ statistics) and ``model.json`` with the run's metadata."""
+    """Save ``model.zip`` (+ statistics) and ``model.json`` with the run's metadata: what it
+    trained with (``hyperparams``: the last part's; ``training_parts``: each start and resume,
+    from which timestep, with what it changed) and the model stamp (package version, tables'
+    SHA-256)."""
     path = save_model_files(model, run_dir / MODEL_FILE)
     steps = int(model.num_timesteps)
     transform = None
@@ -430,8 +464,9 @@ def finish_run(
         "env_wrappers": entry.env_wrappers,
         "n_envs": entry.n_envs,
         "hyperparams": jsonable_hyperparams(entry.raw),
+        "training_parts": parts or [],
         "library_versions": library_versions(),
-        "tables_sha256": tables_sha256(),
+        **model_stamp(),
         "finished_unix_time": int(time.time()),
         "config": cfg.to_dict(),
     }
