@@ -228,6 +228,11 @@ def read_metadata(path: Path) -> dict[str, Any] | None:
     return check_agent_metadata(metadata, str(meta_path))
 
 
+def agent_label(path: str | Path) -> str:
+    """How messages name the agent saved in ``path``: ``agent <file name>``."""
+    return f"agent {Path(path).name}"
+
+
 def _no_metadata(path: Path) -> FileNotFoundError:
     """The refusal of a model without metadata: how it acts is unknown."""
     return FileNotFoundError(
@@ -300,5 +305,5 @@ def load_sb3_policy(
     if metadata is None:  # refused after the checks of the file itself, which say more
         raise _no_metadata(path)
     normalization = _load_normalization(path, expect=metadata.get("normalize") not in (None, False))
-    warn_if_other_model(metadata, f"agent {path.name}")
+    warn_if_other_model(metadata, agent_label(path))
     return SB3Policy(model, algo, path, normalization, metadata)

@@ -139,6 +139,22 @@ def test_agent_from_other_tables_flies_with_a_warning_naming_both(tmp_path):
     assert np.isfinite(json.loads(proc.stdout)["E_bar_ft"])
 
 
+def test_leaderboard_ranks_an_agent_from_other_tables_with_one_warning_and_a_note(tmp_path):
+    other = "0123456789ab" + "0" * 52
+    path = _copy_agent(tmp_path, tables_sha256=other)
+    out = tmp_path / "lb"
+    proc = run_lucontrol(
+        "leaderboard", "--entries", str(path), "--suites", "challenge", "--max-cases", "1",
+        "--workers", "2", "--no-progress", "--no-figures", "--out", str(out),
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    warned = [line for line in proc.stderr.splitlines() if "0123456789ab" in line]
+    assert len(warned) == 1 and warned[0].startswith("lucontrol leaderboard: warning:"), proc.stderr
+    entries = json.loads((out / "leaderboard.json").read_text())["entries"]
+    notes = [e.get("other_model") for e in entries]
+    assert notes == [warned[0].split("warning: ", 1)[1]]
+
+
 def test_agent_from_another_version_warns_naming_both(tmp_path):
     path = _copy_agent(tmp_path, lucontrol_version="0.0.1")
     with pytest.warns(OtherModelWarning, match="0.0.1.*" + model_stamp()["lucontrol_version"]):

@@ -5,6 +5,7 @@ policy for it, the flights in one vector env with one batched ``predict`` per st
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -17,6 +18,7 @@ from benchmarks.flying import BatchRefused, fly_batch
 from benchmarks.leaderboard.config import HISTORY_POINTS
 from lucontrol_env.envs.config import DEFAULT_CONTROL_DT_S
 from lucontrol_env.envs.vector_env import make_vector_env
+from lucontrol_env.model.provenance import OtherModelWarning
 
 
 @dataclass
@@ -39,7 +41,10 @@ class FlightResult:
 
 
 def worker_init() -> None:
-    """Process-pool initializer: one torch thread per worker (if torch is installed)."""
+    """Process-pool initializer: one torch thread per worker (if torch is installed); an agent's
+    note that it comes from other airframe tables is given once by the parent
+    (:func:`benchmarks.leaderboard.scoring.entry_info`), not by every worker."""
+    warnings.filterwarnings("ignore", category=OtherModelWarning)
     try:
         import torch
 

@@ -4,14 +4,17 @@ spread over seeds and the compute times."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from baselines.pretrained import pretrained_info
 from baselines.registry import POLICIES
+from baselines.sb3_loading import agent_label, read_metadata
 from benchmarks.leaderboard.config import SCRIPTED_ENTRIES
 from benchmarks.leaderboard.flights import FlightResult
+from lucontrol_env.model.provenance import stamp_mismatch, warn_if_other_model
 
 
 def summarise_suite(name: str, results: list[FlightResult]) -> dict[str, Any]:
@@ -151,20 +154,39 @@ def seed_groups(result: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def _agent_metadata(spec: str) -> dict[str, Any] | None:
+    """A learned entry's metadata (shipped, or the JSON beside a ``.zip``), ``None`` if none."""
+    meta = pretrained_info(spec)
+    if meta is None and spec.endswith(".zip"):
+        try:
+            meta = read_metadata(Path(spec))
+        except (OSError, ValueError):
+            meta = None  # its flights say what is wrong with it
+    return meta
+
+
 def entry_info(spec: str) -> dict[str, Any]:
-    """Name, kind (scripted, learned, user) and, for a pretrained agent, its group and algorithm."""
+    """Name, kind (scripted, learned, user) and, for a pretrained agent, its group and algorithm;
+    for a learned one from other airframe tables (or another version), that note, under
+    ``other_model``, also given as an :class:`OtherModelWarning`."""
     info: dict[str, Any] = {"name": spec, "kind": "user", "group": None}
     if spec in SCRIPTED_ENTRIES:
         info["kind"] = "scripted"
         return info
-    meta = pretrained_info(spec)
-    if meta is not None:
+    meta = _agent_metadata(spec)
+    if pretrained_info(spec) is not None and meta is not None:
         info.update(kind="learned", group=meta.get("group"), algo=meta.get("algo"))
         info["trained_on"] = meta.get("env_id")
     elif spec.endswith(".zip"):
         info["kind"] = "learned"
     elif spec in POLICIES:
         info["kind"] = "scripted"
+    if meta is not None:
+        what = agent_label(meta.get("path", spec))  # as loading it says (one line, once)
+        note = stamp_mismatch(meta, what)
+        if note is not None:
+            info["other_model"] = note
+            warn_if_other_model(meta, what)
     return info
 
 
