@@ -3,8 +3,8 @@
 * Single env: random-action steps per second (resets included) of a Lu env against Gymnasium's
   ``Pendulum-v1``, both through ``gym.make`` with the default wrappers, each timed over the same
   wall-clock budget after a warm-up, best of ``repeats``; the ratio is what carries across machines.
-* Batched: aircraft-steps per second of :class:`~lucontrol_env.envs.vector_env.LuVectorEnv` at N = 1, 64,
-  1,024 and 8,192 (random actions, autoreset included) with its memory per environment, beside
+* Batched: aircraft-steps per second of :class:`~lucontrol_env.envs.vector_env.LuVectorEnv` at N = 1, 8,
+  64, 1,024 and 8,192 (random actions, autoreset included) with its memory per environment, beside
   Gymnasium's ``SyncVectorEnv`` of the same env at the same N. The rate of the fastest single
   step is given too: on a machine shared with other work it estimates the idle machine's rate.
 * Training: Stable-Baselines3 PPO steps per second on the Lu env against ``Pendulum-v1`` with the
@@ -33,8 +33,8 @@ from benchmarks.monte_carlo import batched_monte_carlo
 from lucontrol_env.envs.flight_env import LuFlightEnv
 from lucontrol_env.envs.vector_env import make_vector_env
 
-BATCH_SIZES = (1, 64, 1024, 8192)
-QUICK_BATCH_SIZES = (1, 64, 1024)
+BATCH_SIZES = (1, 8, 64, 1024, 8192)
+QUICK_BATCH_SIZES = (1, 8, 64, 1024)
 #: Longest wall time spent on one SyncVectorEnv measurement (large N steps slowly).
 SYNC_MAX_SECONDS = 3.0
 CONTROLLERS = ("lu1", "lu2", "lu3")

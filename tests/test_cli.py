@@ -58,3 +58,20 @@ def test_policy_spec_naming_a_class_builds_an_instance():
 
     policy = make_policy("baselines.simple:TrimHoldPolicy", "LuChallenge1-v0")
     assert isinstance(policy, TrimHoldPolicy)
+
+
+def test_bench_quick_reports_the_step_time_split():
+    proc = run_lucontrol("bench", "--quick", "--seconds", "0.05", "--json")
+    assert proc.returncode == 0, proc.stderr
+    split = json.loads(proc.stdout)["step_split"]
+    single = split["single"]
+    assert single["compiled_us"] > 0 and single["env_python_us"] > 0
+    parts = single["compiled_us"] + single["env_python_us"] + single["wrappers_us"]
+    assert parts == pytest.approx(single["step_us"], rel=1e-9)
+    assert [v["n_envs"] for v in split["vector"]] == [1, 8]
+    for v in split["vector"]:
+        assert v["compiled_us"] > 0
+        assert v["compiled_us"] + v["python_us"] == pytest.approx(v["step_us"], rel=1e-9)
+        assert v["step_with_info_us"] == pytest.approx(v["step_us"] + v["info_us"], rel=1e-9)
+    text = run_lucontrol("bench", "--quick", "--seconds", "0.05")
+    assert text.returncode == 0 and "vector env N=8" in text.stdout, text.stderr

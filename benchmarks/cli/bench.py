@@ -9,6 +9,7 @@ import lucontrol_env
 from benchmarks import speed
 from benchmarks.cli._output import check_file_path
 from benchmarks.speed import default_env_id, machine_info, single_env_benchmark
+from benchmarks.step_split import step_split
 from lucontrol_env.io import atomic_write_text, print_json, to_jsonable
 
 #: Longest timing budget per measurement ``--seconds`` accepts (s).
@@ -29,6 +30,7 @@ def _bench(args: argparse.Namespace) -> int:
     result: dict[str, Any] = {
         "machine": machine_info(),
         "single_env": single_env_benchmark(env_id, args.seconds),
+        "step_split": step_split(env_id, min(args.seconds, 1.0)),
     }
 
     extra = getattr(speed, "extended_benchmarks", None)
@@ -68,6 +70,9 @@ def format_report(result: dict[str, Any]) -> str:
         f"single env ({s['env_id']}): {s['lu_steps_per_s']:,.0f} steps/s; Pendulum-v1 "
         f"{s['pendulum_steps_per_s']:,.0f} steps/s; ratio {s['ratio_to_pendulum']:.2f}",
     ]
+    split = result.get("step_split")
+    if split:
+        lines += ["", *_split_lines(split)]
     batched = result.get("batched")
     if batched:
         lines += [
@@ -114,6 +119,22 @@ def format_report(result: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _split_lines(split: dict) -> list[str]:
+    """One step's time split, in microseconds (what a regression would move)."""
+    s = split["single"]
+    lines = [
+        f"one step, us (holding the initial controls): single env {s['step_us']:.2f} = compiled "
+        f"{s['compiled_us']:.2f} + env Python with info {s['env_python_us']:.2f} + gym.make "
+        f"wrappers {s['wrappers_us']:.2f}",
+    ]
+    for v in split["vector"]:
+        lines.append(
+            f"  vector env N={v['n_envs']}: {v['step_us']:.2f} = compiled {v['compiled_us']:.2f} "
+            f"+ Python {v['python_us']:.2f}; per-step info (step_info=True) +{v['info_us']:.2f}"
+        )
+    return lines
+
+
 def _section(label: str, data: dict, render) -> list[str]:
     """A blank line, then ``label: skipped (why)`` or ``render(data)``."""
     if "skipped" in data:
@@ -150,7 +171,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=2.0,
         help=f"timing budget per measurement, s, in (0, {MAX_SECONDS:g}]",
     )
-    p.add_argument("--quick", action="store_true", help="single-env figure only")
+    p.add_argument(
+        "--quick", action="store_true", help="the single-env figure and the step's time split only"
+    )
     p.add_argument("--out", default=None, help="also write the JSON to this file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_bench)
