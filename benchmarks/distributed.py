@@ -5,9 +5,10 @@ with one (``ray start --head`` prints it, e.g. ``10.0.0.1:6379``) the driver joi
 Every node needs this package installed the same way (same version, same tables).
 
 Monte-Carlo: the N flights are cut into shards of consecutive flights ``[a, a + m)``; each shard
-is one Ray task that flies its flights at once in one batched vector env reset with seed
-``seed + a``. The vector env gives environment i the seed ``seed + a + i`` (Gymnasium's rule), so
-flight a + i of a shard is flight a + i of the one-env local run, bit for bit; the driver
+is one Ray task that flies its flights at once in one batched vector env, reset with those
+flights' own seeds (:func:`lucontrol_env.tasks.scenarios.study_flight_seeds` of the study seed,
+flights ``a .. a + m - 1``), so flight a + i of a shard is flight a + i of the local run, bit for
+bit; the driver
 concatenates the shards in flight order and computes the statistics with the local study's own
 :func:`benchmarks.monte_carlo.flight_statistics`, so they equal the local ones for any number of
 workers and shards. A task whose worker process or node dies is re-run by Ray (``max_retries``);
@@ -166,7 +167,7 @@ def _monte_carlo_shard(
     who = {"shard": index, "pid": os.getpid(), "node": ray.get_runtime_context().get_node_id()}
     _log_attempt(log, event="start", **who)
     t0 = time.perf_counter()
-    r = batched_monte_carlo(count, policy, seed + first, env_id, per_flight=True)
+    r = batched_monte_carlo(count, policy, seed, env_id, per_flight=True, first=first)
     f = r["flights"]
     merged = set(flight_statistics(np.zeros(1), np.zeros(1), np.zeros(1, dtype=bool)))
     merged |= {"flights", "n_flights", "seed", "steps", "wall_time_s", "flights_per_s"}
@@ -181,6 +182,7 @@ def _monte_carlo_shard(
         "E_bar_ft": np.asarray(f["E_bar_ft"], dtype=float),
         "E_max_ft": np.asarray(f["E_max_ft"], dtype=float),
         "failed": np.asarray(f["failed"], dtype=bool),
+        "flight_seeds": list(f["seed"]),
         **who,
     }
     _log_attempt(log, event="done", **who)
@@ -257,6 +259,7 @@ def ray_monte_carlo(
     e_bar = np.concatenate([s["E_bar_ft"] for s in done])
     e_max = np.concatenate([s["E_max_ft"] for s in done])
     failed = np.concatenate([s["failed"] for s in done])
+    seeds = [flight_seed for s in done for flight_seed in s["flight_seeds"]]
     steps = max(s["steps"] for s in done)
     out: dict[str, Any] = {
         "policy": policy,
@@ -279,6 +282,7 @@ def ray_monte_carlo(
         out.setdefault(k, v)
     if per_flight:
         out["flights"] = {
+            "seed": seeds,
             "E_bar_ft": e_bar.tolist(),
             "E_max_ft": e_max.tolist(),
             "failed": failed.tolist(),

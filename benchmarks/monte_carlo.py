@@ -11,6 +11,12 @@ moves all N)::
 
     lucontrol montecarlo [--n 10000] [--policy lu3] [--seed 0] [--out DIR] [--json]
 
+The study seed gives every flight its own stream: flight i is reset with the seed of child i of
+``numpy.random.SeedSequence(seed)`` (:func:`lucontrol_env.tasks.scenarios.study_flight_seeds`),
+so studies with seeds k and k + 1 share no flight, and flight i is the same in a study of any
+size (a shard of flights ``[a, a + m)`` flies exactly those flights). The leaderboard's
+``monte_carlo`` suite is the same study's first flights (:func:`lucontrol_env.tasks.suites.monte_carlo`).
+
 Reported: wall time, flights and aircraft-steps per second, the E_bar distribution (mean, 95th
 percentile, worst over finished flights) and the failure rate (crash or envelope departure).
 """
@@ -27,7 +33,11 @@ from benchmarks.flying import fly_batch
 from lucontrol_env.envs.config import DEFAULT_CONTROL_DT_S
 from lucontrol_env.envs.vector_env import make_vector_env
 from lucontrol_env.io import atomic_write_bytes
+from lucontrol_env.model.provenance import model_stamp
+from lucontrol_env.tasks.scenarios import study_flight_seeds
 
+#: How a study seed becomes the flights' reset seeds (recorded with every result).
+SEEDING = "flight i: SeedSequence(seed).spawn(n)[i].generate_state(1, uint64)[0]"
 #: Batched policies this study accepts (their ``predict`` takes an (N, 40) observation batch).
 POLICIES = ("lu1", "lu2", "lu3", "lu3-qp")
 
@@ -39,24 +49,28 @@ def batched_monte_carlo(
     env_id: str = "LuClimb-v0",
     progress: bool = False,
     per_flight: bool = False,
+    first: int = 0,
 ) -> dict[str, Any]:
     """Fly ``n`` randomised flights of ``policy`` at once; statistics of their first episodes.
 
-    With ``per_flight`` the result also holds ``flights``: each flight's E_bar and E_max (ft) and
-    whether it failed, in environment order.
+    The flights are flights ``first .. first + n - 1`` of the study with ``seed`` (see the module
+    docstring). With ``per_flight`` the result also holds ``flights``: each flight's reset seed,
+    E_bar and E_max (ft) and whether it failed, in flight order.
 
     Raises:
-        ValueError: if ``n`` is not a positive integer or ``policy`` is not a Lu controller.
+        ValueError: if ``n`` is not a positive integer, ``policy`` is not a Lu controller, or
+            ``seed`` or ``first`` is not a non-negative integer.
     """
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise ValueError(f"n must be a positive integer; got {n!r}")
     if policy not in POLICIES:
         raise ValueError(f"policy must be one of {', '.join(POLICIES)}; got {policy!r}")
+    seeds = study_flight_seeds(seed, int(n), first)  # also checks seed and first
     venv = make_vector_env(int(n), env_id=env_id, randomisation="paper")
     controller = make_controller(policy, env_id, venv)
     bar = tqdm(total=n, desc=f"monte carlo {policy}", unit="flight") if progress else None
     flights = fly_batch(
-        controller, venv, [int(seed) + i for i in range(n)], episode_start=False,
+        controller, venv, seeds, episode_start=False,
         predict_kwargs={"deterministic": True}, on_end=bar.update if bar is not None else None,
     )  # fmt: skip
     if bar is not None:
@@ -71,14 +85,17 @@ def batched_monte_carlo(
         "control_dt_s": float(venv.control_dt_s),
         "n_flights": int(n),
         "seed": int(seed),
+        "seeding": SEEDING,
         "steps": steps,
         "wall_time_s": wall_s,
         "flights_per_s": n / wall_s,
         "aircraft_steps_per_s": n * steps / wall_s,
         **flight_statistics(e_bar, e_max, failed),
+        "model": model_stamp(),
     }
     if per_flight:
         out["flights"] = {
+            "seed": seeds,
             "E_bar_ft": e_bar.tolist(),
             "E_max_ft": e_max.tolist(),
             "failed": failed.tolist(),

@@ -64,7 +64,7 @@ def test_suites() -> None:
     assert a == b
     for c in a:
         assert (
-            abs(c.perturbation["velocity_fps"]) <= 80 and 0 <= c.perturbation["altitude_ft"] <= 200
+            abs(c.perturbation["velocity_fps"]) <= 80 and 0 <= c.perturbation["altitude_ft"] <= 1000
         )
         assert 0.7 <= c.aero_scale <= 1.3
     with pytest.raises(ValueError, match="unknown suite"):

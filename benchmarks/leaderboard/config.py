@@ -35,7 +35,8 @@ class LeaderboardConfig:
         entries: Policy specs (registered names, ``module:object``, ``.zip`` paths).
         suites: Suite names among :data:`SUITE_ORDER`.
         mc_n: Number of Monte-Carlo cases.
-        seed: Seed of the Monte-Carlo draw (flights themselves are deterministic).
+        seed: Seed of the Monte-Carlo study whose first ``mc_n`` flights the ``monte_carlo``
+            suite flies (flights themselves are deterministic).
         workers: Processes (1 flies in this process).
         max_cases: Fly only the first ``max_cases`` cases of every suite (quick runs, tests).
         reference_entry: The entry learned agents are compared with in the headline.

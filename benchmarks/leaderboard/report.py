@@ -58,8 +58,8 @@ def markdown(result: dict[str, Any]) -> str:
     lines = [
         "# LuControl leaderboard",
         "",
-        f"Every entry flies the same cases; Monte-Carlo: {cfg['mc_n']} random combined "
-        f"perturbations, seed {cfg['seed']}"
+        f"Every entry flies the same cases; Monte-Carlo: the first {cfg['mc_n']} flights of "
+        f"the Monte-Carlo study with seed {cfg['seed']} (lucontrol montecarlo's flights)"
         + (f"; only the first {cfg['max_cases']} cases of each suite" if cfg["max_cases"] else "")
         + ". Cells are E_max / E_bar in ft (Eq. 23, per suite: the worst flight's E_max and the "
         "mean E_bar); Monte-Carlo cells are E_bar mean / 95th percentile / worst / crash rate. "

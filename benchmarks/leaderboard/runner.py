@@ -3,8 +3,9 @@ the paper's metrics.
 
 Suites (:mod:`lucontrol_env.tasks.suites`): ``table1`` and ``table2`` (the paper's initial-state
 perturbations on the minimum-time climb), ``robustness`` (wind of Eq. 32, aero +-30 %),
-``challenge`` (the three Eq. 37 tasks) and ``monte_carlo`` (``mc_n`` random combined perturbations
-drawn with ``seed``). Per flight: E_max = max |h - h_ref|, E_bar = (1/t_f) integral |h - h_ref| dt
+``challenge`` (the three Eq. 37 tasks) and ``monte_carlo`` (the first ``mc_n`` flights of the
+Monte-Carlo study with ``seed``, the very flights ``lucontrol montecarlo --seed SEED`` starts
+with: the paper's randomisation, h0 0-1,000 ft, each flight on its own seed). Per flight: E_max = max |h - h_ref|, E_bar = (1/t_f) integral |h - h_ref| dt
 (Eq. 23) over the time flown, and whether it crashed (h below the ground at -35 ft) or departed
 the model's envelope.
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -97,6 +98,17 @@ def parse_perturbation(spec: None | Perturbation | Mapping[str, float]) -> Pertu
     return Perturbation(**clean)
 
 
+def _has_bool(spec: Any) -> bool:
+    """A bool, or a sequence or array holding one (``True`` is not a factor of 1)."""
+    if isinstance(spec, (bool, np.bool_)):
+        return True
+    if isinstance(spec, np.ndarray):
+        return spec.dtype == np.bool_
+    if isinstance(spec, (list, tuple)):
+        return any(isinstance(v, (bool, np.bool_)) for v in spec)
+    return False
+
+
 def parse_aero_scale(spec: None | float | tuple | list | np.ndarray) -> np.ndarray:
     """Validate the aerodynamic-uncertainty scale ``(k_L, k_D, k_m)``.
 
@@ -109,7 +121,7 @@ def parse_aero_scale(spec: None | float | tuple | list | np.ndarray) -> np.ndarr
     """
     if spec is None:
         return np.ones(3)
-    if isinstance(spec, (str, bytes, Mapping)) or np.iscomplexobj(spec):
+    if isinstance(spec, (str, bytes, Mapping)) or np.iscomplexobj(spec) or _has_bool(spec):
         raise ValueError(
             f"aero_scale must be one number or three (CL, CD, Cm) within [0.3, 2.0]; got {spec!r}"
         )
@@ -199,6 +211,28 @@ PAPER_RANDOMISATION = RandomisationSpec(
     wind_probability=0.5,
     aero_scale_range=(0.7, 1.3),
 )
+
+
+def study_flight_seeds(seed: int, n: int, first: int = 0) -> list[int]:
+    """The reset seeds of flights ``first .. first + n - 1`` of a randomised study with ``seed``.
+
+    Flight i's seed is the first 64-bit word of child i of ``numpy.random.SeedSequence(seed)``
+    (child i of ``SeedSequence(seed).spawn(...)``), so every flight has its own stream: studies
+    with seeds k and k + 1 share no flight, and flight i is the same in a study of any size.
+    (A vector env's ``reset(seed=s)`` gives environment i ``s + i``, Gymnasium's convention; a
+    study passes these seeds as a list instead.)
+
+    Raises:
+        ValueError: ``seed``, ``n`` or ``first`` is not a non-negative integer.
+    """
+    for name, value in (("seed", seed), ("n", n), ("first", first)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+            raise ValueError(f"study {name} must be a non-negative integer; got {value!r}")
+    entropy = np.random.SeedSequence(int(seed)).entropy
+    return [
+        int(np.random.SeedSequence(entropy, spawn_key=(i,)).generate_state(1, np.uint64)[0])
+        for i in range(int(first), int(first) + int(n))
+    ]
 
 
 def parse_randomisation(spec: None | str | RandomisationSpec | Mapping) -> RandomisationSpec | None:

@@ -8,9 +8,10 @@ wind, aerodynamic scale). Suites (``SUITES``):
 * ``robustness`` - Sec. V: the wind of Eq. 32, aero +30 %, aero -30 % (nominal initial state);
 * ``challenge`` - the three Eq. 37 tasks ``LuChallenge1-3-v0``, nominal.
 
-:func:`monte_carlo` draws random combined perturbations within the paper's ranges (Tables 1-2,
-upward altitude offsets only since the climb starts on the ground), the wind with probability 1/2
-and one aero factor in [0.7, 1.3].
+:func:`monte_carlo` gives the flights of the Monte-Carlo study (``lucontrol montecarlo``) as cases:
+the paper's randomisation (:data:`lucontrol_env.tasks.scenarios.PAPER_RANDOMISATION`: V +-80 ft/s,
+alpha and theta +-5 deg, q +-8 deg/s, h 0..1000 ft, the wind with probability 1/2, one aero factor
+in [0.7, 1.3]) drawn with each flight's own seed.
 """
 
 from __future__ import annotations
@@ -21,7 +22,12 @@ from typing import Any
 import numpy as np
 
 from lucontrol_env.tasks.catalog import CHALLENGE_IDS, CLIMB_ID
-from lucontrol_env.tasks.scenarios import parse_aero_scale, parse_perturbation
+from lucontrol_env.tasks.scenarios import (
+    PAPER_RANDOMISATION,
+    parse_aero_scale,
+    parse_perturbation,
+    study_flight_seeds,
+)
 
 CLIMB_ENV_ID = CLIMB_ID
 
@@ -131,36 +137,23 @@ def suite(name: str) -> tuple[Case, ...]:
     return SUITES[name]
 
 
-#: The paper's ranges for the random draws (display units).
-MONTE_CARLO_RANGES: dict[str, tuple[float, float]] = {
-    "velocity_fps": (-80.0, 80.0),
-    "alpha_deg": (-5.0, 5.0),
-    "theta_deg": (-5.0, 5.0),
-    "q_deg_s": (-8.0, 8.0),
-    "altitude_ft": (0.0, 200.0),
-}
+def monte_carlo(n: int, seed: int = 0, env_id: str = CLIMB_ENV_ID) -> list[Case]:
+    """The first ``n`` flights of the Monte-Carlo study with ``seed``, as cases.
 
+    One definition with ``lucontrol montecarlo`` (:mod:`benchmarks.monte_carlo`): case i is what
+    an env with ``randomisation="paper"`` (:data:`PAPER_RANDOMISATION`) draws at a reset with
+    flight i's seed (:func:`study_flight_seeds`), so it starts where flight i of
+    ``lucontrol montecarlo --seed SEED`` starts. The same ``(n, seed)`` always gives the same
+    cases, and the first cases of a longer draw are those of a shorter one.
 
-def monte_carlo(
-    n: int,
-    seed: int = 0,
-    env_id: str = CLIMB_ENV_ID,
-    wind_probability: float = 0.5,
-    aero_scale_range: tuple[float, float] = (0.7, 1.3),
-) -> list[Case]:
-    """``n`` random cases: every perturbation drawn uniformly in ``MONTE_CARLO_RANGES`` together,
-    the paper's wind with ``wind_probability``, one aero factor uniform in ``aero_scale_range``.
-
-    The same ``(n, seed)`` always gives the same cases.
+    Raises:
+        ValueError: ``n`` or ``seed`` is not a non-negative integer.
     """
-    if n < 0:
-        raise ValueError(f"n must be >= 0; got {n}")
-    rng = np.random.default_rng(seed)
-    lo, hi = aero_scale_range
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+        raise ValueError(f"n must be a non-negative integer; got {n!r}")
     cases = []
-    for i in range(n):
-        pert = {k: round(float(rng.uniform(a, b)), 6) for k, (a, b) in MONTE_CARLO_RANGES.items()}
-        wind = "paper" if rng.random() < wind_probability else None
-        scale = round(float(rng.uniform(lo, hi)), 6)
-        cases.append(Case(env_id, f"mc-{seed}-{i:05d}", pert, wind, scale))
+    for i, flight_seed in enumerate(study_flight_seeds(seed, n)):
+        pert, wind_on, scale = PAPER_RANDOMISATION.sample(np.random.default_rng(flight_seed))
+        wind = "paper" if wind_on else None
+        cases.append(Case(env_id, f"mc-{seed}-{i:05d}", pert.as_dict(), wind, float(scale[0])))
     return cases
