@@ -2,8 +2,9 @@
 
 A policy spec is one of: a registered name (``trim-hold``, ``random``, the Lu controllers, the
 open-loop replay, the shipped pretrained agents), ``module:object`` (an object with SB3's
-``predict``, or a zero-argument callable returning one), or the path of a saved SB3 model
-(``.zip``).
+``predict``, or a zero-argument callable returning one; its ``control_dt_s`` attribute, if set,
+is the interval it flies at), or the path of a saved SB3 model (``.zip``). The ``lucontrol``
+command imports ``module`` from the current working directory too, as ``python -m`` would.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from baselines.open_loop import make_open_loop
 from baselines.pretrained import load_pretrained, pretrained_names
 from baselines.sb3_loading import load_sb3_policy
 from baselines.simple import RandomPolicy, TrimHoldPolicy
+from lucontrol_env.envs.config import MAX_CONTROL_DT_S, MIN_CONTROL_DT_S, check_control_dt
 
 #: A policy factory: ``factory(env_id, env) -> policy`` (``env`` may be ``None``).
 PolicyFactory = Callable[[str, Any], Any]
@@ -65,6 +67,25 @@ POLICIES: Mapping[str, PolicyFactory] = MappingProxyType(
 def policy_names() -> list[str]:
     """All registered policy names."""
     return sorted(POLICIES)
+
+
+def check_policy_interval(policy: Any, spec: str) -> None:
+    """A user policy's ``control_dt_s`` attribute: absent, ``None`` (the env's interval) or an
+    interval the env accepts.
+
+    Raises:
+        ValueError: One line naming the spec, the attribute's value and what is allowed.
+    """
+    dt = getattr(policy, "control_dt_s", None)
+    if dt is None:
+        return
+    try:
+        check_control_dt(dt)
+    except ValueError:
+        raise ValueError(
+            f"policy spec {spec!r}: its control_dt_s attribute must be None (the env's interval) "
+            f"or a number of seconds in [{MIN_CONTROL_DT_S:g}, {MAX_CONTROL_DT_S:g}]; got {dt!r}"
+        ) from None
 
 
 def make_policy(spec: str, env_id: str, env: Any = None) -> Any:
@@ -116,6 +137,7 @@ def make_policy(spec: str, env_id: str, env: Any = None) -> Any:
             raise ValueError(
                 f"policy spec {spec!r}: the object has no predict(observation, ...) method"
             )
+        check_policy_interval(obj, spec)
         return obj
     raise ValueError(
         f"unknown policy {spec!r}; allowed: {', '.join(sorted(POLICIES))}, module:object, or a .zip SB3 model"

@@ -58,7 +58,7 @@ BAD_ENV_KWARGS = [
     ({"aero_scale": "big"}, r"aero_scale.*got 'big'"),
     ({"aero_scale": {"cl": 1.0}}, r"aero_scale.*got \{"),
     ({"aero_scale": 1j}, r"aero_scale"),
-    ({"control_dt_s": 0.0}, r"control_dt_s must be in \(0, 1\]"),
+    ({"control_dt_s": 0.0}, r"control_dt_s must be a number of seconds in \[0.0001, 1\]"),
     ({"control_dt_s": -0.1}, r"control_dt_s"),
     ({"control_dt_s": 2.0}, r"control_dt_s"),
     ({"control_dt_s": NAN}, r"control_dt_s"),

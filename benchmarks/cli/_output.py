@@ -6,7 +6,13 @@ that folder in place of ``NAME``: on Linux with one ``renameat2(RENAME_EXCHANGE)
 every instant ``NAME`` is either the previous complete set or the new complete set), elsewhere with
 two renames (the previous set waits in ``.NAME.old-PID`` in between and is put back by the next
 run if the process died there). A killed run therefore never leaves a folder that mixes two runs;
-its temporary folder is removed by the next run once its process is gone.
+its temporary folder is removed by the next run once its process is gone. Two runs never write one
+folder at once: the first holds an exclusive lock (``.NAME.lock`` beside it, ``flock``, released
+when the process ends however it ends) from the check to the end, and the second is refused.
+
+No command writes into the installed packages (``lucontrol_env``, ``baselines``, ``benchmarks``):
+their data files are shipped, and are regenerated only by a maintainer's explicit flag (e.g.
+``lucontrol trajopt --update-shipped-reference``).
 """
 
 from __future__ import annotations
@@ -14,6 +20,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import ctypes.util
+import importlib.util
 import os
 import shutil
 import tempfile
@@ -27,6 +34,65 @@ IMAGE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
 
 _RENAME_EXCHANGE = 2
 _AT_FDCWD = -100
+#: The packages of this distribution, whose folders no command writes into.
+PACKAGES = ("lucontrol_env", "baselines", "benchmarks")
+#: Output locks this process holds (path -> open file), kept until the process ends.
+_LOCKS: dict[Path, int] = {}
+
+
+def package_folders() -> list[Path]:
+    """The installed folders of :data:`PACKAGES` (found without importing them)."""
+    folders = []
+    for name in PACKAGES:
+        spec = importlib.util.find_spec(name)
+        for location in (spec.submodule_search_locations or []) if spec else []:
+            folders.append(Path(location).resolve())
+    return folders
+
+
+def refuse_package_path(path: str | Path, option: str) -> None:
+    """Refuse an output inside an installed package folder (its shipped files would change).
+
+    Raises:
+        UsageError: One line naming the path and the package folder.
+    """
+    resolved = Path(path).resolve()
+    for folder in package_folders():
+        if resolved == folder or folder in resolved.parents:
+            raise UsageError(
+                f"{option} {path} is inside the installed package folder {folder}; "
+                "write outputs elsewhere (its shipped files are not outputs)"
+            )
+
+
+def lock_output(target: Path, option: str) -> None:
+    """Hold an exclusive lock on ``target`` for the rest of this process (``.NAME.lock`` beside
+    it); a no-op where ``fcntl`` does not exist.
+
+    Raises:
+        UsageError: Another live process holds it (one line with that process's id).
+    """
+    try:
+        import fcntl
+    except ImportError:  # not POSIX: no lock
+        return
+    key = target.resolve()
+    if key in _LOCKS:
+        return
+    lock = key.parent / f".{key.name}.lock"
+    fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
+        os.close(fd)
+        raise UsageError(
+            f"{option} {target} is being written by another run (process {holder}); wait for it "
+            "to finish or give another folder"
+        ) from None
+    os.ftruncate(fd, 0)
+    os.pwrite(fd, str(os.getpid()).encode(), 0)
+    _LOCKS[key] = fd
 
 
 def check_figure_path(path: str, option: str) -> Path:
@@ -58,19 +124,23 @@ def check_file_path(path: str, option: str) -> Path:
     p = Path(path)
     if p.is_dir() or path.endswith(("/", os.sep)):
         raise UsageError(f"{option} {path} is a folder; give a file name")
+    refuse_package_path(p, option)
     _check_writable_folder(p.parent, option, path)
     return p
 
 
 def check_output_dir(path: str, option: str, marker: str) -> Path:
-    """A folder the command may replace with its output set, checked before any work.
+    """A folder the command may replace with its output set, checked before any work, and
+    locked for this process (:func:`lock_output`).
 
     Allowed: a folder that does not exist yet, an empty one, or a previous output of the same
-    command (it holds ``marker``). Stale temporary folders of killed runs are cleaned up here.
+    command (it holds ``marker``), outside the installed packages. Stale temporary folders of
+    killed runs are cleaned up here.
 
     Raises:
-        UsageError: an empty path, an existing file, a folder holding other files, or a parent
-            that cannot be created or written.
+        UsageError: an empty path, an existing file, a folder holding other files, a folder in
+            an installed package, one another run is writing, or a parent that cannot be created
+            or written.
     """
     if not path or not path.strip():
         raise UsageError(f"{option} must name a folder; got an empty string")
@@ -79,7 +149,9 @@ def check_output_dir(path: str, option: str, marker: str) -> Path:
         raise UsageError(f"{option} {path} is a file, not a folder")
     if p.resolve() in (Path.cwd().resolve(), Path.home().resolve(), Path("/")):
         raise UsageError(f"{option} {path} would replace a working folder; give a new folder")
+    refuse_package_path(p, option)
     _check_writable_folder(p.resolve().parent, option, path)
+    lock_output(p, option)
     _recover(p)
     if p.is_dir():
         entries = [e.name for e in p.iterdir()]

@@ -164,8 +164,22 @@ def _library_user_errors() -> tuple[type[Exception], ...]:
     return (GymnasiumError,)
 
 
+def importable_working_folder() -> None:
+    """Put the current working folder first on ``sys.path`` if it is not on it, as ``python -m``
+    does, so that ``--policy mymodule:obj`` finds ``./mymodule.py`` (and worker processes, which
+    inherit the path, find it too)."""
+    try:
+        cwd = os.getcwd()
+    except OSError:  # the folder was removed: nothing to import from
+        return
+    on_path = {os.path.abspath(p or os.curdir) for p in sys.path}
+    if cwd not in on_path:
+        sys.path.insert(0, cwd)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit code."""
+    importable_working_folder()
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser(_command_of(argv) or "")
     args = parser.parse_args(argv)

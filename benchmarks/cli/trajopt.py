@@ -152,20 +152,37 @@ def _check_arguments(args: argparse.Namespace) -> None:
         lo, hi = INTERVALS_RANGE
         if not lo <= args.intervals <= hi:
             raise ValueError(f"--intervals must be within [{lo}, {hi}]; got {args.intervals}")
-        if args.out is not None:
-            check_file_path(args.out, "--out")
+        check_reference_output(args)
     if args.plot is not None:
         check_figure_path(args.plot, "--plot")
 
 
+def check_reference_output(args: argparse.Namespace) -> None:
+    """Where the climb reference goes: ``--out FILE`` (outside the installed package), or the
+    shipped reference with the maintainer flag ``--update-shipped-reference``; never by default.
+
+    Raises:
+        ValueError: Neither or both given (one line: what to give).
+    """
+    if args.out is None and not args.update_shipped_reference:
+        raise ValueError(
+            "trajopt --problem climb needs --out FILE for the new reference (maintainers: "
+            f"--update-shipped-reference rewrites the shipped {CLIMB_FILE.name} and its manifest)"
+        )
+    if args.out is not None and args.update_shipped_reference:
+        raise ValueError("give --out FILE or --update-shipped-reference, not both")
+    if args.out is not None:
+        check_file_path(args.out, "--out")
+
+
 def _trajopt(args: argparse.Namespace) -> int:
+    _check_arguments(args)  # before CasADi and any solve
     try:
         import casadi  # noqa: F401
     except ImportError as exc:
         raise ImportError(
             "trajectory optimisation needs CasADi: pip install 'lucontrol[trajopt]'"
         ) from exc
-    _check_arguments(args)
     if args.problem == "bryson-f4":
         with stdout_to_stderr() if args.json else contextlib.nullcontext():
             result = solve_bryson_f4()
@@ -213,7 +230,7 @@ def _trajopt(args: argparse.Namespace) -> int:
                     "throttle_max_deg": args.throttle_max_deg,
                 },
             )
-        out_path = args.out or str(CLIMB_FILE)
+        out_path = str(CLIMB_FILE) if args.update_shipped_reference else args.out
         energy = energy_state_check(reference, airframe, args.throttle_max_deg)
         npz, manifest = save_climb_reference(reference, out_path)
         out = {
@@ -257,7 +274,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="reference throttle bound, deg, above idle and at most full afterburner",
     )
     p.add_argument("--intervals", type=int, default=80, help="collocation intervals, in [10, 1000]")
-    p.add_argument("--out", default=None, help="reference file (default: the shipped one)")
+    p.add_argument("--out", default=None, help="reference file to write (--problem climb)")
+    p.add_argument(
+        "--update-shipped-reference", action="store_true",
+        help=f"maintainers: rewrite the shipped {CLIMB_FILE.name} and its manifest instead",
+    )  # fmt: skip
     p.add_argument(
         "--plot",
         default=None,

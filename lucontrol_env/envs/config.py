@@ -34,31 +34,98 @@ from lucontrol_env.tasks.scenarios import (
 
 #: The default control interval (s): 50 Hz.
 DEFAULT_CONTROL_DT_S = 0.02
-#: The control intervals an env accepts (s): ``(0, MAX_CONTROL_DT_S]``.
+#: The control intervals an env accepts (s): ``[MIN_CONTROL_DT_S, MAX_CONTROL_DT_S]``. The
+#: shortest, 0.1 ms, keeps an episode of the longest reference within about a million steps.
+MIN_CONTROL_DT_S = 1e-4
 MAX_CONTROL_DT_S = 1.0
 RENDER_MODES = ("rgb_array",)
 #: Keys of ``reset(options=...)`` that set one episode's scenario.
 EPISODE_OPTION_KEYS = ("perturbation", "wind", "aero_scale")
+#: What ``randomisation`` draws at every reset (so it cannot be given as well).
+RANDOMISED_ARGUMENTS = ("perturbation", "wind", "aero_scale")
 _DEG = np.pi / 180.0
 
 
 def check_control_dt(control_dt_s: Any) -> float:
-    """A control interval in (0, ``MAX_CONTROL_DT_S``] s, as a float.
+    """A control interval in [``MIN_CONTROL_DT_S``, ``MAX_CONTROL_DT_S``] s, as a float.
 
     Raises:
-        ValueError: Otherwise, saying what is allowed.
+        ValueError: Otherwise (a bool, a non-number, out of range), saying what is allowed.
     """
+    message = (
+        f"control_dt_s must be a number of seconds in [{MIN_CONTROL_DT_S:g}, "
+        f"{MAX_CONTROL_DT_S:g}]; got {control_dt_s!r}"
+    )
+    if isinstance(control_dt_s, (bool, np.bool_, str, bytes)):
+        raise ValueError(message)
     try:
         dt = float(control_dt_s)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(
-            f"control_dt_s must be a number in (0, {MAX_CONTROL_DT_S:g}] s; got {control_dt_s!r}"
-        ) from exc
-    if not (np.isfinite(dt) and 0.0 < dt <= MAX_CONTROL_DT_S):
-        raise ValueError(
-            f"control_dt_s must be in (0, {MAX_CONTROL_DT_S:g}] s; got {control_dt_s!r}"
-        )
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise ValueError(message) from exc
+    if not (np.isfinite(dt) and MIN_CONTROL_DT_S <= dt <= MAX_CONTROL_DT_S):
+        raise ValueError(message)
     return dt
+
+
+def check_seed(seed: Any) -> int | None:
+    """A reset seed: ``None`` or a non-negative integer (Python or NumPy), as an int.
+
+    Raises:
+        ValueError: Otherwise (a bool, a float such as 1.0, a negative number), saying what is
+            allowed.
+    """
+    if seed is None:
+        return None
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be None or a non-negative integer; got {seed!r}")
+    return int(seed)
+
+
+def vector_reset_seeds(seed: Any, n: int) -> list[int | None]:
+    """The seeds of a vector env's ``n`` environments: from ``None`` (none), one integer ``s``
+    (environment i gets ``s + i``, Gymnasium's convention) or one seed per environment.
+
+    Raises:
+        ValueError: On anything else (a float, a bool, a seed that is not a non-negative
+            integer, a list of another length), naming the value and what is allowed.
+    """
+    allowed = (
+        f"seed must be None, a non-negative integer (environment i gets seed + i) or a list of "
+        f"{n} seeds (None or non-negative integers)"
+    )
+    if seed is None:
+        return [None] * n
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)):
+        if seed < 0:
+            raise ValueError(f"{allowed}; got {seed!r}")
+        return [int(seed) + i for i in range(n)]
+    if not isinstance(seed, (list, tuple, np.ndarray)):
+        raise ValueError(f"{allowed}; got {seed!r:.80}")
+    seeds = list(seed)
+    if len(seeds) != n:
+        raise ValueError(f"{allowed}; got {len(seeds)} seeds")
+    for i, s in enumerate(seeds):
+        if s is not None and (
+            isinstance(s, (bool, np.bool_)) or not isinstance(s, (int, np.integer)) or s < 0
+        ):
+            raise ValueError(f"{allowed}; seed {i} is {s!r}")
+    return [None if s is None else int(s) for s in seeds]
+
+
+def check_randomised_arguments(randomisation: Any, given: Mapping[str, Any]) -> None:
+    """Refuse an explicit perturbation, wind or aero scale beside a randomisation (which draws
+    them at every reset and would drop them).
+
+    Raises:
+        ValueError: Naming the arguments and what to do instead.
+    """
+    clash = [k for k in RANDOMISED_ARGUMENTS if given.get(k) is not None]
+    if randomisation is not None and clash:
+        raise ValueError(
+            f"randomisation={randomisation!r} draws the perturbation, wind and aero scale of every "
+            f"episode, so {', '.join(clash)} cannot be given too; drop them, or pass them per "
+            "episode as reset(options=...)"
+        )
 
 
 def parse_ground(ground_altitude_ft: Any) -> float | None:
@@ -154,6 +221,9 @@ class FlightConfig:
         if not isinstance(reference, Reference):
             raise ValueError(f"reference must be a Reference; got {type(reference).__name__}")
         dt = check_control_dt(control_dt_s)
+        check_randomised_arguments(
+            randomisation, {"perturbation": perturbation, "wind": wind, "aero_scale": aero_scale}
+        )
         if render_mode is not None and render_mode not in RENDER_MODES:
             raise ValueError(f"render_mode must be None or 'rgb_array'; got {render_mode!r}")
         return cls(
@@ -229,8 +299,8 @@ def check_options(options: Any, allowed: tuple[str, ...]) -> dict[str, Any]:
     """
     if options is not None and not isinstance(options, Mapping):
         raise ValueError(
-            f"reset options must be a dict with keys among {list(allowed)}; "
-            f"got {type(options).__name__}"
+            f"reset options must be one dict with keys among {list(allowed)} (not one per "
+            f"environment); got a {type(options).__name__}: {options!r:.80}"
         )
     options = dict(options or {})
     unknown = sorted(set(options) - set(allowed))

@@ -11,6 +11,7 @@ from lucontrol_env.envs.config import (
     EPISODE_OPTION_KEYS,
     FlightConfig,
     check_options,
+    check_seed,
     single_spaces,
 )
 from lucontrol_env.envs.render import draw_frame, history_row
@@ -45,7 +46,7 @@ class LuFlightEnv(gym.Env):
         wind: ``None``, ``"paper"`` (Eq. 32) or a profile (see :func:`lucontrol_env.model.wind.make_wind`).
             With wind the initial airspeed is the nominal (inertial) speed minus the wind.
         aero_scale: Truth-model factor(s) on CL, CD, Cm (``1.3`` or ``0.7`` for the paper's +-30 %).
-        control_dt_s: Control interval (s), in (0, 1] (default
+        control_dt_s: Control interval (s), in [1e-4, 1] (default
             :data:`~lucontrol_env.envs.config.DEFAULT_CONTROL_DT_S`); integration sub-steps are at
             most 0.02 s (:data:`lucontrol_env.model.integrate.MAX_SUBSTEP_S`).
         randomisation: ``None``, ``"paper"``, or a :class:`RandomisationSpec` drawn at every reset
@@ -119,8 +120,8 @@ class LuFlightEnv(gym.Env):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Start a flight; ``options`` may set ``perturbation``, ``wind``, ``aero_scale`` for it."""
-        super().reset(seed=seed)
         options = check_options(options, EPISODE_OPTION_KEYS)
+        super().reset(seed=check_seed(seed))  # an int, also NumPy's; checked before any change
         pert, wind, scale = self.config.draw_episode(lambda: self.np_random, options)
         core = self.core
         status = int(

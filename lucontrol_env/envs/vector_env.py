@@ -48,6 +48,7 @@ from lucontrol_env.envs.config import (
     FlightConfig,
     check_options,
     single_spaces,
+    vector_reset_seeds,
 )
 from lucontrol_env.envs.flight_env import LuFlightEnv
 from lucontrol_env.envs.render import draw_frame, history_row
@@ -172,15 +173,7 @@ class LuVectorEnv(VectorEnv):
         """
         options = check_options(options, _OPTION_KEYS)
         n = self.num_envs
-        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
-            super().reset(seed=int(seed))
-            seeds: list[int | None] = [int(seed) + i for i in range(n)]
-        elif seed is None:
-            seeds = [None] * n
-        else:
-            seeds = list(seed)  # type: ignore[arg-type]
-            if len(seeds) != n:
-                raise ValueError(f"seed must be None, an int or {n} seeds; got {len(seeds)} seeds")
+        seeds = vector_reset_seeds(seed, n)
         mask = options.pop("reset_mask", None)
         if mask is None:
             index = np.arange(n)
@@ -191,6 +184,8 @@ class LuVectorEnv(VectorEnv):
                     f"reset_mask must be a bool array of shape ({n},) with at least one True"
                 )
             index = np.flatnonzero(mask)
+        if isinstance(seed, (int, np.integer)):  # checked: not a bool
+            super().reset(seed=int(seed))
         infos = self._reset_envs(index, [seeds[i] for i in index], options)
         self._flights[index, FLIGHT_TERMINATED] = 0.0
         self._flights[index, FLIGHT_TRUNCATED] = 0.0

@@ -64,10 +64,34 @@ class IncrementalAction(gym.Wrapper):
     def step(self, action: Any) -> tuple[Any, Any, bool, bool, dict[str, Any]]:
         if self._obs is None:
             raise RuntimeError("call reset() before step()")
-        env_action = incremental_to_env_action(self._obs, action, self.gain)
+        env_action = incremental_to_env_action(self._obs, _checked_action(action), self.gain)
         obs, reward, terminated, truncated, info = self.env.step(env_action)
         self._obs = obs
         return obs, reward, terminated, truncated, info
+
+
+def _checked_action(action: Any) -> np.ndarray:
+    """An incremental action as a float64 array of two finite numbers (clipping would turn an
+    infinity into a full-scale move and hide it).
+
+    Raises:
+        ValueError: Not two real numbers, or NaN or infinity among them.
+    """
+    try:
+        a = np.asarray(action, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(
+            f"action must be two real numbers in [-1, 1] (changes of stabilator, throttle); "
+            f"got {action!r}"
+        ) from exc
+    if a.size != 2:
+        raise ValueError(
+            f"action must have shape (2,) (changes of stabilator, throttle in [-1, 1]); "
+            f"got {np.shape(action)}"
+        )
+    if not np.isfinite(a).all():
+        raise ValueError(f"action contains NaN or infinity: {a.reshape(-1).tolist()}")
+    return a.reshape(2)
 
 
 def _gain(gain: Any) -> float:

@@ -91,7 +91,7 @@ def make_wind(spec: None | str | WindProfile | dict | Sequence) -> WindProfile:
     if spec is None or (isinstance(spec, str) and spec.lower() in ("none", "off")):
         return WindProfile(WIND_NONE, _UNUSED, np.zeros(2))
     if isinstance(spec, WindProfile):
-        return spec
+        return _checked_profile(spec)
     if isinstance(spec, str):
         if spec.lower() == "paper":
             return WindProfile(WIND_PAPER, _UNUSED, np.zeros(2))
@@ -116,17 +116,49 @@ def make_wind(spec: None | str | WindProfile | dict | Sequence) -> WindProfile:
                 f"wind profile must be a list of (altitude_ft, wind_fps) pairs; got shape {pairs.shape}"
             )
         alt, wind = pairs[:, 0], pairs[:, 1]
+    return _table_profile(alt, wind)
+
+
+def _checked_profile(profile: WindProfile) -> WindProfile:
+    """A :class:`WindProfile` built by hand, checked as :func:`make_wind` checks its options: a
+    known kind, and for ``WIND_TABLE`` a table that passes the same checks (the same numbers)."""
+    kind = profile.kind
+    if isinstance(kind, (bool, np.bool_)) or not isinstance(kind, (int, np.integer)) or kind not in (
+        WIND_NONE, WIND_PAPER, WIND_TABLE,
+    ):  # fmt: skip
+        raise ValueError(
+            f"WindProfile kind must be {WIND_NONE} (none), {WIND_PAPER} (paper, Eq. 32) or "
+            f"{WIND_TABLE} (table); got {kind!r}"
+        )
+    if kind == WIND_NONE:
+        return make_wind(None)
+    if kind == WIND_PAPER:
+        return make_wind("paper")
+    return _table_profile(profile.altitude_ft, profile.wind_fps)
+
+
+def _table_profile(alt: object, wind: object) -> WindProfile:
+    """A ``WIND_TABLE`` profile of checked altitudes and winds (see :func:`make_wind`)."""
     try:
         alt = np.asarray(alt, dtype=float)
         wind = np.asarray(wind, dtype=float)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"wind profile altitudes and speeds must be numbers: {exc}") from exc
     if alt.shape != wind.shape or alt.ndim != 1 or alt.size < 2:
-        raise ValueError("wind profile needs at least two altitudes and as many wind speeds")
+        raise ValueError(
+            "wind profile needs at least two altitudes and as many wind speeds; got "
+            f"{alt.size} altitudes {alt.tolist()!r:.60} and {wind.size} speeds {wind.tolist()!r:.60}"
+        )
     if not (np.all(np.isfinite(alt)) and np.all(np.isfinite(wind))):
-        raise ValueError("wind profile values must be finite")
+        raise ValueError(
+            f"wind profile values must be finite; got {alt.tolist()!r:.60}, {wind.tolist()!r:.60}"
+        )
     if np.any(np.diff(alt) <= 0):
-        raise ValueError("wind profile altitudes must be strictly ascending")
+        raise ValueError(
+            f"wind profile altitudes must be strictly ascending; got {alt.tolist()!r:.80}"
+        )
     if np.any(np.abs(wind) > 500.0):
-        raise ValueError("wind profile speeds must be within +-500 ft/s")
+        raise ValueError(
+            f"wind profile speeds must be within +-500 ft/s; got {wind.tolist()!r:.80}"
+        )
     return WindProfile(WIND_TABLE, np.ascontiguousarray(alt), np.ascontiguousarray(wind))
