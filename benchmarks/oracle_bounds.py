@@ -21,6 +21,7 @@ from typing import Any
 from benchmarks.oracle_runs import oracle_bound, oracle_command
 from lucontrol_env.io import atomic_write_text, to_jsonable
 from lucontrol_env.model.airframe import load_airframe
+from lucontrol_env.model.provenance import model_stamp
 from lucontrol_env.tasks.catalog import CHALLENGE_IDS
 from lucontrol_env.tasks.point_to_point_suite import POINT_TO_POINT_ENV_ID, point_to_point_tasks
 from lucontrol_env.trajopt.oracle import OracleSettings
@@ -172,6 +173,7 @@ def _write(
     doc = {
         "generator": {"module": "lucontrol_env.tasks.point_to_point_suite", "n": n, "seed": seed},
         "tables_sha256": sha,
+        "lucontrol_version": model_stamp()["lucontrol_version"],
         "command": command,
         "settings": to_jsonable(settings),
         "complete": complete,

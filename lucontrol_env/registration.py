@@ -3,8 +3,15 @@
 Every row of :data:`lucontrol_env.tasks.catalog.TASKS` is registered with its single entry point
 and its natively batched vector entry point, plus an incremental-action variant
 ``<Name>Incremental-v0`` (arguments ``increment_gain`` and the plain env's, see
-:mod:`lucontrol_env.envs.wrappers`), the env the shipped agents were trained on. Version history:
-v0 - first release.
+:mod:`lucontrol_env.envs.wrappers`), the env the shipped agents were trained on.
+
+Version history (every id of the catalog moves together):
+
+* ``-v0``: the ids as they are. Airframe v1 (the F100 engine deck's thrust tables in
+  place of the earlier Mattingly thrust lapse) changed the dynamics under these same ids; they
+  stay ``-v0`` because the earlier aircraft was never released.
+* From the first release on, a change of the dynamics (the airframe tables, whose SHA-256
+  :func:`lucontrol_env.model.provenance.model_stamp` records with every result) bumps the id.
 """
 
 from __future__ import annotations

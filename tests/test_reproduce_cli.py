@@ -9,6 +9,7 @@ import pytest
 from cli_run import run_lucontrol
 
 from benchmarks.reproduction.flights import CONTROL_DT_S
+from lucontrol_env.model.provenance import model_stamp
 from lucontrol_env.tasks.suites import SUITES, monte_carlo, suite
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -37,6 +38,7 @@ def test_reproduce_quick(tmp_path: Path) -> None:
     full = json.loads((tmp_path / "reproduction.json").read_text())
     assert full["control_dt_s"] == CONTROL_DT_S and full["halving_check"]["n_flights"] > 0
     assert any(f.endswith(".png") for f in full["figures"])
+    assert full["model"] == model_stamp()  # the result says which model it came from
 
 
 @pytest.mark.parametrize("value", ["0", "-0.02", "0.0005", "0.5", "nan"])

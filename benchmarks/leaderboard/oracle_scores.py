@@ -22,7 +22,8 @@ import numpy as np
 
 from benchmarks.leaderboard.config import SUITE_TITLES
 from lucontrol_env.model.airframe import load_airframe
-from lucontrol_env.tasks.point_to_point_suite import load_bounds
+from lucontrol_env.model.provenance import warn_if_other_model
+from lucontrol_env.tasks.point_to_point_suite import BOUNDS_FILE, load_bounds
 
 ORACLE_SUITES = ("challenge", "point_to_point")
 #: Smallest E_bar of the oracle used as a divisor, ft (a near-perfect flight has E_bar ~ 0).
@@ -34,6 +35,7 @@ def _bounds_by_name() -> tuple[dict[str, dict[str, Any]], str | None]:
         doc = load_bounds()
     except ValueError as exc:
         return {}, str(exc).splitlines()[0]
+    warn_if_other_model(doc, f"the stored oracle bounds ({BOUNDS_FILE.name})")
     if doc.get("tables_sha256") != load_airframe().tables_sha256:
         return (
             {},

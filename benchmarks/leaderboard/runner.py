@@ -51,6 +51,7 @@ from benchmarks.leaderboard.scoring import (
 )
 from benchmarks.worker_pool import worker_pool
 from lucontrol_env.envs.config import DEFAULT_CONTROL_DT_S
+from lucontrol_env.model.provenance import model_stamp
 
 
 def leaderboard_tasks(
@@ -135,6 +136,7 @@ def assemble(
             "default_control_dt_s": DEFAULT_CONTROL_DT_S,
         },
         "entries": entries,
+        "model": model_stamp(),
     }
     result["ranking"] = rank(entries, cfg.suites)
     result["headline"] = headline(result)

@@ -26,6 +26,7 @@ from benchmarks.reproduction.markdown import DIAGNOSIS_FIGURE, render_markdown
 from lucontrol_env.envs.flight_env import LuFlightEnv
 from lucontrol_env.io import atomic_write_text, to_jsonable
 from lucontrol_env.model.dynamics import state_derivative_nominal
+from lucontrol_env.model.provenance import model_stamp
 from lucontrol_env.sim.kernel import GROUND_ALTITUDE_FT
 from lucontrol_env.tasks.suites import TABLE1_CONTROLLER_II
 
@@ -450,6 +451,7 @@ def write_report(repro, out: Path) -> dict[str, Any]:
         "figures": figures,
         "paper": repro.paper,
         "flights": flights,
+        "model": model_stamp(),
     }
     data = to_jsonable(summary)
     atomic_write_text(out / "reproduction.json", json.dumps(data, indent=2))

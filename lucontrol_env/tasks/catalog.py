@@ -5,6 +5,10 @@ arguments, and the variables the paper's controllers track on it (Sec. V: altitu
 the climb; Sec. VI: altitude, velocity and pitch on the Eq. 37 tasks). Registration, the command
 line, the controllers and the benchmarks read this table; nothing else spells an id.
 
+Ids carry a version (``-v0``; the history is in :mod:`lucontrol_env.registration`): airframe v1
+changed the dynamics under the unreleased ``-v0`` ids, and from the first release on a change of
+the dynamics bumps every id.
+
 The controlled variables are a property of the task, not of the observation's reference mask:
 on the climb every reference entry is defined (the mask is all ones) while Lu's laws control
 ``h`` and ``theta`` only.
