@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import os
 import signal
+import subprocess
 import sys
 import threading
 import time
@@ -179,3 +180,45 @@ def test_without_ray_the_ray_backend_says_how_to_install_it() -> None:
     )
     assert p.returncode == 2
     assert "pip install 'lucontrol[distributed]'" in p.stderr and "Traceback" not in p.stderr
+
+
+def _live_group(pgid: int) -> list[str]:
+    """Commands of the processes of group ``pgid`` that are not zombies."""
+    out = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+            cmd = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        fields = stat[stat.rindex(")") + 2 :].split()
+        if int(fields[2]) == pgid and fields[0] != "Z":
+            out.append(cmd.strip()[:80])
+    return out
+
+
+@pytest.mark.slow
+def test_after_sigkill_of_the_driver_only_rays_two_agents_outlive_it_about_a_minute() -> None:
+    """What the README says of a SIGKILLed ``montecarlo --backend ray``: the embedded instance
+    dies with the driver, except Ray's two per-node agents, which exit within Ray's own 60 s."""
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    driver = subprocess.Popen(
+        [sys.executable, "-m", "benchmarks.cli", "montecarlo", "--backend", "ray", "--n",
+         "50000", "--json"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env, start_new_session=True,
+    )  # fmt: skip
+    deadline = time.monotonic() + 120
+    while sum("Agent" in c for c in _live_group(driver.pid)) < 2:
+        assert driver.poll() is None and time.monotonic() < deadline, "Ray's agents never started"
+        time.sleep(0.2)
+    time.sleep(2.0)
+    driver.kill()
+    driver.wait()
+    time.sleep(10.0)
+    assert all("Agent" in c for c in _live_group(driver.pid)), _live_group(driver.pid)
+    deadline = time.monotonic() + 80
+    while _live_group(driver.pid) and time.monotonic() < deadline:
+        time.sleep(1.0)
+    assert not _live_group(driver.pid), _live_group(driver.pid)

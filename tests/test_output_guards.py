@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 from cli_run import REPO, run_lucontrol
 
+from benchmarks.cli._output import lock_file
 from lucontrol_env.tasks.climb_data import CLIMB_FILE
 
 PACKAGE = REPO / "lucontrol_env"
@@ -69,7 +70,7 @@ def test_a_second_montecarlo_into_a_folder_being_written_is_refused(tmp_path: Pa
          "--out", str(out), "--json"],
         cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
-    lock = tmp_path / ".mc.lock"
+    lock = lock_file(out)
     deadline = time.monotonic() + 120
     while not (lock.exists() and lock.read_text().strip() == str(first.pid)):
         assert first.poll() is None and time.monotonic() < deadline, "the first run never locked"
@@ -86,3 +87,4 @@ def test_a_second_montecarlo_into_a_folder_being_written_is_refused(tmp_path: Pa
     third = run_lucontrol("montecarlo", "--n", "3", "--seed", "9", "--out", str(out), "--json")
     assert third.returncode == 0, third.stderr
     assert json.loads((out / "monte_carlo.json").read_text())["n_flights"] == 3
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mc"]  # nothing left beside it

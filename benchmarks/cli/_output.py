@@ -7,8 +7,9 @@ every instant ``NAME`` is either the previous complete set or the new complete s
 two renames (the previous set waits in ``.NAME.old-PID`` in between and is put back by the next
 run if the process died there). A killed run therefore never leaves a folder that mixes two runs;
 its temporary folder is removed by the next run once its process is gone. Two runs never write one
-folder at once: the first holds an exclusive lock (``.NAME.lock`` beside it, ``flock``, released
-when the process ends however it ends) from the check to the end, and the second is refused.
+folder at once: the first holds an exclusive lock on it (``flock`` of a file named by the folder's
+path in the temporary directory, :func:`lock_file`; released when the process ends however it
+ends) from the check to the end, and the second is refused.
 
 No command writes into the installed packages (``lucontrol_env``, ``baselines``, ``benchmarks``):
 their data files are shipped, and are regenerated only by a maintainer's explicit flag (e.g.
@@ -20,6 +21,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import ctypes.util
+import hashlib
 import importlib.util
 import os
 import shutil
@@ -65,9 +67,17 @@ def refuse_package_path(path: str | Path, option: str) -> None:
             )
 
 
+def lock_file(target: Path) -> Path:
+    """The lock file of an output folder: named by the SHA-256 of its resolved path, in a folder
+    of this user's in the temporary directory (nothing is left beside the output)."""
+    digest = hashlib.sha256(str(target.resolve()).encode()).hexdigest()[:32]
+    uid = os.getuid() if hasattr(os, "getuid") else 0
+    return Path(tempfile.gettempdir()) / f"lucontrol-output-locks-{uid}" / f"{digest}.lock"
+
+
 def lock_output(target: Path, option: str) -> None:
-    """Hold an exclusive lock on ``target`` for the rest of this process (``.NAME.lock`` beside
-    it); a no-op where ``fcntl`` does not exist.
+    """Hold an exclusive lock on ``target`` for the rest of this process (:func:`lock_file`);
+    a no-op where ``fcntl`` does not exist or the lock file cannot be made.
 
     Raises:
         UsageError: Another live process holds it (one line with that process's id).
@@ -79,8 +89,12 @@ def lock_output(target: Path, option: str) -> None:
     key = target.resolve()
     if key in _LOCKS:
         return
-    lock = key.parent / f".{key.name}.lock"
-    fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+    lock = lock_file(key)
+    try:
+        lock.parent.mkdir(mode=0o700, exist_ok=True)
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o600)
+    except OSError:  # no private temporary folder: run unlocked rather than not at all
+        return
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError:

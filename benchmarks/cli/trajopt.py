@@ -152,9 +152,10 @@ def _check_arguments(args: argparse.Namespace) -> None:
         lo, hi = INTERVALS_RANGE
         if not lo <= args.intervals <= hi:
             raise ValueError(f"--intervals must be within [{lo}, {hi}]; got {args.intervals}")
-        check_reference_output(args)
     if args.plot is not None:
         check_figure_path(args.plot, "--plot")
+    if args.problem == "climb":
+        check_reference_output(args)
 
 
 def check_reference_output(args: argparse.Namespace) -> None:
