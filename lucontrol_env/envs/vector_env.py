@@ -57,7 +57,9 @@ from lucontrol_env.envs.flight_env import LuFlightEnv
 from lucontrol_env.envs.render import draw_frame, history_row
 from lucontrol_env.envs.vector_infos import (
     GeneratorStates,
+    autoreset_mode_of,
     episode_infos,
+    episode_step_count,
     reset_infos,
 )
 from lucontrol_env.model.state import IV
@@ -126,7 +128,7 @@ class LuVectorEnv(VectorEnv):
             raise ValueError(f"num_envs must be a positive integer; got {num_envs!r}")
         if num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer; got {num_envs!r}")
-        mode = _autoreset_mode(autoreset_mode)
+        mode = autoreset_mode_of(autoreset_mode)
         threads = numba.get_num_threads() if n_threads is None else int(n_threads)
         if not 1 <= threads <= MAX_THREADS:
             raise ValueError(f"n_threads must be within [1, {MAX_THREADS}]; got {n_threads!r}")
@@ -144,7 +146,7 @@ class LuVectorEnv(VectorEnv):
         self.reference = config.reference
         self.airframe = config.airframe
         self.reference_steps = config.max_episode_steps
-        self.max_episode_steps = _episode_steps(max_episode_steps, config.max_episode_steps)
+        self.max_episode_steps = episode_step_count(max_episode_steps, config.max_episode_steps)
         self.control_dt_s = config.control_dt_s
         self.core = FlightCore(
             config.airframe, config.reference, config.flight_setup(self.max_episode_steps), n
@@ -415,31 +417,6 @@ class LuVectorEnv(VectorEnv):
                 rows = summaries_as_dicts(self._ended_summaries)
                 self._summary_dicts = dict(zip(self._ended.tolist(), rows, strict=True))
         return self._summary_dicts
-
-
-def _autoreset_mode(value: Any) -> AutoresetMode:
-    """An ``AutoresetMode`` from itself, its value (``"SameStep"``) or its name (``"SAME_STEP"``,
-    ``"same_step"``). TorchRL's ``GymWrapper`` takes ``SAME_STEP`` or ``DISABLED`` (preferred)."""
-    if isinstance(value, AutoresetMode):
-        return value
-    for mode in AutoresetMode:
-        if isinstance(value, str) and value.replace("_", "").lower() == mode.value.lower():
-            return mode
-    allowed = [m.value for m in AutoresetMode]
-    raise ValueError(
-        f"autoreset_mode must be one of {allowed} (or AutoresetMode.NEXT_STEP, ...); got {value!r}"
-    )
-
-
-def _episode_steps(max_episode_steps: Any, reference_steps: int) -> int:
-    """The truncation step count: ``max_episode_steps`` (a positive int), at most the reference's."""
-    if max_episode_steps is None:
-        return int(reference_steps)
-    if isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, (int, np.integer)):
-        raise ValueError(f"max_episode_steps must be a positive integer; got {max_episode_steps!r}")
-    if max_episode_steps < 1:
-        raise ValueError(f"max_episode_steps must be a positive integer; got {max_episode_steps!r}")
-    return int(min(max_episode_steps, reference_steps))
 
 
 def _raise_bad_actions(actions: np.ndarray) -> None:

@@ -1,5 +1,5 @@
 """Bookkeeping of :class:`~lucontrol_env.envs.vector_env.LuVectorEnv`: per-environment random
-generators and Gymnasium-style vector infos.
+generators, Gymnasium-style vector infos and the checks of its own arguments.
 
 Vector infos follow Gymnasium's convention: a key holds an array over the N environments and
 ``_key`` the bool mask of the environments it is set for; nested dicts nest the same way.
@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode
 
 from lucontrol_env.tasks.scenarios import Perturbation
 
@@ -141,3 +142,28 @@ def reset_infos(
         "aero_scale": scale,
         "_aero_scale": mask,
     }
+
+
+def autoreset_mode_of(value: Any) -> AutoresetMode:
+    """An ``AutoresetMode`` from itself, its value (``"SameStep"``) or its name (``"SAME_STEP"``,
+    ``"same_step"``). TorchRL's ``GymWrapper`` takes ``SAME_STEP`` or ``DISABLED`` (preferred)."""
+    if isinstance(value, AutoresetMode):
+        return value
+    for mode in AutoresetMode:
+        if isinstance(value, str) and value.replace("_", "").lower() == mode.value.lower():
+            return mode
+    allowed = [m.value for m in AutoresetMode]
+    raise ValueError(
+        f"autoreset_mode must be one of {allowed} (or AutoresetMode.NEXT_STEP, ...); got {value!r}"
+    )
+
+
+def episode_step_count(max_episode_steps: Any, reference_steps: int) -> int:
+    """The truncation step count: ``max_episode_steps`` (a positive int), at most the reference's."""
+    if max_episode_steps is None:
+        return int(reference_steps)
+    if isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, (int, np.integer)):
+        raise ValueError(f"max_episode_steps must be a positive integer; got {max_episode_steps!r}")
+    if max_episode_steps < 1:
+        raise ValueError(f"max_episode_steps must be a positive integer; got {max_episode_steps!r}")
+    return int(min(max_episode_steps, reference_steps))
