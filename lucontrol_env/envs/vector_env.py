@@ -75,7 +75,7 @@ from lucontrol_env.sim.layout import (
     N_STEP_VALUES,
     STEP_OUT,
 )
-from lucontrol_env.sim.metrics import episode_summary_arrays, summaries_as_dicts
+from lucontrol_env.sim.metrics import TIME_LIMIT_REASON, episode_summary
 from lucontrol_env.tasks.catalog import (
     CLIMB_ID,
     ENV_IDS,
@@ -159,13 +159,14 @@ class LuVectorEnv(VectorEnv):
         self._action_shape = (n, 2)
         self._values, self._step_flags = self.core.values, self.core.flags  # the step's outputs
         self._generators = GeneratorStates(n)
+        # (perturbation, its state offsets, wind row, aero scale) of an unrandomised reset
+        self._fixed_draw: tuple[Perturbation, np.ndarray, int, np.ndarray] | None = None
         self._pending = 0
         self._started = False
         self._history: list[tuple[float, ...]] = []  # environment 0's, with render_mode
-        # The environments that ended at the last step and their metrics (episode_summaries).
-        self._ended: np.ndarray | None = None
-        self._ended_summaries: dict[str, np.ndarray] = {}
-        self._summary_dicts: dict[int, dict[str, Any]] | None = {}
+        #: Metrics of the environments that ended at the last step (env index -> the single env's
+        #: ``info["episode_metrics"]`` dict).
+        self.episode_summaries: dict[int, dict[str, Any]] = {}
 
     # ------------------------------------------------------------------ Gymnasium API
     def reset(
@@ -203,7 +204,7 @@ class LuVectorEnv(VectorEnv):
         self._flights[index, FLIGHT_ENDED] = 0.0
         self._pending = int(np.count_nonzero(self._flights[:, FLIGHT_ENDED]))
         self._started = True
-        self._ended, self._summary_dicts = None, {}
+        self.episode_summaries = {}
         return self._obs.copy(), infos
 
     def step(
@@ -244,8 +245,8 @@ class LuVectorEnv(VectorEnv):
         n_done = self.core.step(a, self.n_threads)
         if n_done == STATUS_BAD_ACTION:  # the kernel checked before changing anything
             _raise_bad_actions(a)
-        if self._ended is not None:
-            self._ended, self._summary_dicts = None, {}
+        if self.episode_summaries:
+            self.episode_summaries = {}
         # What the step reported (layout STEP_OUT), one row per output over the environments.
         values, flags = self._values.copy(), self._step_flags.copy()
         obs = self._obs.copy()
@@ -301,9 +302,8 @@ class LuVectorEnv(VectorEnv):
         ``final_info`` with ``final_obs`` from ``obs`` in ``SAME_STEP`` mode); their indices."""
         ended_now = self._flights[:, FLIGHT_ENDED] != 0.0
         ended = np.flatnonzero(ended_now)
-        summaries = self._summaries(ended)
-        self._ended, self._ended_summaries, self._summary_dicts = ended, summaries, None
-        end_info = episode_infos(self.num_envs, ended, summaries)
+        self.episode_summaries = {int(i): self.episode_metrics(int(i)) for i in ended}
+        end_info = episode_infos(self.num_envs, ended, list(self.episode_summaries.values()))
         if self.autoreset_mode is AutoresetMode.SAME_STEP:
             infos["final_obs"] = np.zeros_like(obs)
             infos["final_obs"][ended] = obs[ended]
@@ -341,8 +341,16 @@ class LuVectorEnv(VectorEnv):
         return self._flights[:, FLIGHT_STEPS] * self.control_dt_s
 
     def episode_metrics(self, index: int) -> dict[str, Any]:
-        """Metrics of environment ``index``'s flight so far (complete at episode end)."""
-        return summaries_as_dicts(self._summaries(np.array([int(index)])))[0]
+        """Metrics of environment ``index``'s flight so far (complete at episode end; a flight
+        cut short by ``max_episode_steps`` says so)."""
+        row = self._flights[int(index)]
+        status = int(row[FLIGHT_STATUS])
+        summary = episode_summary(
+            row[FLIGHT.metrics], status, self.reference.duration_s, bool(self.reference.mask[IV])
+        )
+        if status == STATUS_OK and row[FLIGHT_STEPS] < self.reference_steps:
+            summary.update(reason=TIME_LIMIT_REASON, finished=False, within_challenge_limits=False)
+        return summary
 
     def memory_per_env_bytes(self) -> float:
         """Bytes of per-environment arrays divided by N (shared tables and reference excluded)."""
@@ -367,11 +375,16 @@ class LuVectorEnv(VectorEnv):
         perts: list[Perturbation] | Perturbation
         if cfg.randomisation is None:
             # nothing random: one draw for all, the generators are never drawn from (so seeds
-            # change nothing)
-            perts, wind, scale = cfg.draw_episode(None, options)
-            offsets[:] = perts.offset_vector()
-            winds[:] = core.wind_row(wind)
-            scales[:] = scale
+            # change nothing); without options it is the same draw every time
+            if options or self._fixed_draw is None:
+                perts, wind, scale = cfg.draw_episode(None, options)
+                draw = (perts, perts.offset_vector(), core.wind_row(wind), np.asarray(scale))
+                if not options:
+                    self._fixed_draw = draw
+            else:
+                draw = self._fixed_draw
+            perts = draw[0]
+            offsets[:], winds[:], scales[:] = draw[1], draw[2], draw[3]
         else:
             perts = []
             for j, i in enumerate(index):
@@ -383,7 +396,7 @@ class LuVectorEnv(VectorEnv):
                 winds[j] = core.wind_row(wind)
                 scales[j] = scale
         status = core.start(index, offsets, winds, scales)
-        if np.any(status != STATUS_OK):
+        if (status != STATUS_OK).any():
             j = int(np.flatnonzero(status != STATUS_OK)[0])
             pert = perts if isinstance(perts, Perturbation) else perts[j]
             raise ValueError(
@@ -392,31 +405,11 @@ class LuVectorEnv(VectorEnv):
             )
         if self.render_mode is not None and index[0] == 0:
             self._history = [self._history_row()]
-        names = [core.winds.name(int(w)) for w in winds]
+        if isinstance(perts, Perturbation):
+            names = [core.winds.name(int(winds[0]))] * k
+        else:
+            names = [core.winds.name(int(w)) for w in winds]
         return reset_infos(self.num_envs, index, perts, names, scales)
-
-    def _summaries(self, index: np.ndarray) -> dict[str, np.ndarray]:
-        """The episode metrics of the flights ``index`` so far, one array per key (a flight cut
-        short by ``max_episode_steps`` says so)."""
-        rows = self._flights[index]
-        status = rows[:, FLIGHT_STATUS].astype(np.int64)
-        cut_short = (status == STATUS_OK) & (rows[:, FLIGHT_STEPS] < self.reference_steps)
-        return episode_summary_arrays(
-            rows[:, FLIGHT.metrics], status, self.reference.duration_s,
-            bool(self.reference.mask[IV]), cut_short,
-        )  # fmt: skip
-
-    @property
-    def episode_summaries(self) -> dict[int, dict[str, Any]]:
-        """Metrics of the environments that ended at the last step: env index -> the single
-        env's ``info["episode_metrics"]`` dict (built on first use)."""
-        if self._summary_dicts is None:
-            if self._ended is None:
-                self._summary_dicts = {}
-            else:
-                rows = summaries_as_dicts(self._ended_summaries)
-                self._summary_dicts = dict(zip(self._ended.tolist(), rows, strict=True))
-        return self._summary_dicts
 
 
 def _raise_bad_actions(actions: np.ndarray) -> None:

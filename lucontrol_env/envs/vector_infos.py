@@ -69,37 +69,47 @@ def _mask(n: int, index: np.ndarray) -> np.ndarray:
     return mask
 
 
-def _filled(n: int, values: np.ndarray) -> np.ndarray:
-    """An array of n entries of the dtype of ``values`` (Gymnasium's defaults: 0, False, None)."""
-    if values.dtype == object:
-        return np.full(n, None, dtype=object)
-    return np.zeros(n, dtype=values.dtype)
+def _filled(n: int, like: Any) -> np.ndarray:
+    """An array of n entries for info values of the type of ``like`` (Gymnasium's defaults)."""
+    if isinstance(like, bool):
+        return np.zeros(n, dtype=bool)
+    if isinstance(like, int):
+        return np.zeros(n, dtype=np.int64)
+    if isinstance(like, float):
+        return np.zeros(n)
+    return np.full(n, None, dtype=object)
 
 
-def episode_infos(n: int, ended: np.ndarray, summaries: dict[str, np.ndarray]) -> dict[str, Any]:
+def episode_infos(n: int, ended: np.ndarray, summaries: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """``episode_metrics`` and ``termination_reason`` of the environments ``ended``.
 
     Args:
         n: Number of environments.
         ended: Indices of the environments that ended.
-        summaries: Their single-env ``episode_metrics``, one array per key in the order of
-            ``ended`` (:func:`~lucontrol_env.sim.metrics.episode_summary_arrays`).
+        summaries: Their single-env ``episode_metrics`` dicts, in the order of ``ended``.
     """
     mask = _mask(n, ended)
     metrics: dict[str, Any] = {}
-    for key, ended_values in summaries.items():
-        values = _filled(n, ended_values)
-        values[ended] = ended_values
+    one = int(ended[0]) if len(summaries) == 1 else None  # the usual case: a scalar store each
+    for key, first in summaries[0].items():
+        values = _filled(n, first)
+        if one is None:
+            values[ended] = [s[key] for s in summaries]
+        else:
+            values[one] = first
         metrics[key] = values
         metrics[f"_{key}"] = mask
     reason = np.full(n, None, dtype=object)
-    reason[ended] = summaries["reason"]
+    reason[ended] = [s["reason"] for s in summaries]
     return {
         "episode_metrics": metrics,
         "_episode_metrics": mask,
         "termination_reason": reason,
         "_termination_reason": mask,
     }
+
+
+_PERTURBATION_FIELDS = tuple(Perturbation.__dataclass_fields__)
 
 
 def reset_infos(
@@ -120,16 +130,18 @@ def reset_infos(
     """
     mask = _mask(n, index)
     pert: dict[str, Any] = {}
-    fields = tuple(Perturbation.__dataclass_fields__)
-    if isinstance(perturbations, Perturbation):
-        offsets = np.array([getattr(perturbations, key) for key in fields], dtype=np.float64)
+    if isinstance(perturbations, Perturbation):  # one for all: a scalar per field
+        for key in _PERTURBATION_FIELDS:
+            values = np.zeros(n)
+            values[index] = getattr(perturbations, key)
+            pert[key] = values
+            pert[f"_{key}"] = mask
     else:
-        offsets = np.array([[getattr(p, key) for key in fields] for p in perturbations]).T
-    table = np.zeros((len(fields), n))
-    table[:, index] = offsets.reshape(len(fields), -1)
-    for key, values in zip(fields, table, strict=True):
-        pert[key] = values
-        pert[f"_{key}"] = mask
+        table = np.zeros((len(_PERTURBATION_FIELDS), n))
+        table[:, index] = [[getattr(p, key) for p in perturbations] for key in _PERTURBATION_FIELDS]
+        for key, values in zip(_PERTURBATION_FIELDS, table, strict=True):
+            pert[key] = values
+            pert[f"_{key}"] = mask
     wind = np.full(n, None, dtype=object)
     wind[index] = list(wind_names)
     scale = np.zeros((n, 3))
