@@ -1,13 +1,16 @@
 """Copy a finished training run into ``baselines/pretrained/`` with its metadata and evaluation.
 
     lucontrol ship RUN_DIR NAME [--alias A] [--group G]
+    lucontrol ship --reevaluate NAME [NAME ...]
 
 writes ``NAME.zip``, ``NAME_vecnormalize.pkl`` (if any) and ``NAME.json``: the run's ``model.json``
 (command, seed, timesteps, wall time, library versions, env kwargs, hyperparameters) plus
 ``name``, ``aliases``, ``group``, ``sb3_env`` (the id and kwargs of the agent's own env, see
 :func:`baselines.pretrained.sb3_env`) and ``eval``: the shipped files flown (through
 :func:`baselines.sb3_loading.load_sb3_policy`, as users will) on the nominal case of each env it was
-trained on and on ``n_mc`` seeded random combined perturbations of it.
+trained on and on ``n_mc`` seeded random combined perturbations of it, stamped with the package
+version and the tables' SHA-256. ``--reevaluate`` flies shipped agents again on their evaluation
+and rewrites only their ``eval``.
 """
 
 from __future__ import annotations
@@ -22,12 +25,13 @@ import numpy as np
 from baselines.pretrained import PRETRAINED_DIR, sb3_env
 from benchmarks.leaderboard.flights import fly_cases
 from lucontrol_env.io import atomic_write_text, to_jsonable
+from lucontrol_env.model.provenance import model_stamp
 from lucontrol_env.tasks.suites import Case, monte_carlo
 
 
 def evaluate_shipped(zip_path: Path, env_ids: list[str], n_mc: int, seed: int) -> dict[str, Any]:
     """E_max / E_bar of the shipped model: nominal flight and ``n_mc`` Monte-Carlo flights per env."""
-    out: dict[str, Any] = {"n_mc": n_mc, "mc_seed": seed}
+    out: dict[str, Any] = {"n_mc": n_mc, "mc_seed": seed, "model": model_stamp()}
     for env_id in env_ids:
         cases = [Case(env_id, "nominal")] + monte_carlo(n_mc, seed, env_id=env_id)
         _, results = fly_cases(str(zip_path), env_id, cases)
@@ -72,3 +76,26 @@ def ship_run(
     meta["eval"] = evaluate_shipped(zip_path, meta.get("env_ids") or [meta["env_id"]], n_mc, seed)
     atomic_write_text(meta_path, json.dumps(to_jsonable(meta), indent=2))
     return zip_path
+
+
+def reevaluate_shipped(name: str, dest: Path = PRETRAINED_DIR) -> dict[str, Any]:
+    """Fly the shipped agent ``name`` again on its evaluation (the same ``n_mc`` and seed) and
+    write the new ``eval`` into its metadata: after a change of the model or of the suites'
+    definitions, the shipped numbers are those of today's code. Nothing else changes.
+
+    Raises:
+        FileNotFoundError: If ``dest`` has no ``name.json`` and ``name.zip``.
+    """
+    meta_path, zip_path = dest / f"{name}.json", dest / f"{name}.zip"
+    for path in (meta_path, zip_path):
+        if not path.is_file():
+            raise FileNotFoundError(f"no shipped agent {name!r}: {path} is missing")
+    meta = json.loads(meta_path.read_text())
+    before = meta.get("eval") or {}
+    env_ids = meta.get("env_ids") or [meta["env_id"]]
+    evaluation = evaluate_shipped(
+        zip_path, env_ids, int(before.get("n_mc", 10)), int(before.get("mc_seed", 123))
+    )
+    meta["eval"] = evaluation
+    atomic_write_text(meta_path, json.dumps(to_jsonable(meta), indent=2))
+    return evaluation

@@ -5,10 +5,18 @@ from __future__ import annotations
 import argparse
 import json
 
-from benchmarks.ship import ship_run
+from benchmarks.ship import reevaluate_shipped, ship_run
 
 
 def _ship(args: argparse.Namespace) -> int:
+    if args.reevaluate:
+        if args.run_dir is not None:
+            raise ValueError("give either RUN_DIR NAME (ship a run) or --reevaluate NAME, not both")
+        out = {name: reevaluate_shipped(name) for name in args.reevaluate}
+        print(json.dumps(out, indent=2))
+        return 0
+    if args.run_dir is None or args.name is None:
+        raise ValueError("ship needs RUN_DIR and NAME (or --reevaluate NAME ...)")
     if args.n_mc < 0:
         raise ValueError(f"--n-mc must be a non-negative integer; got {args.n_mc}")
     path = ship_run(args.run_dir, args.name, tuple(args.alias), args.group, args.n_mc)
@@ -22,8 +30,17 @@ def register(sub: argparse._SubParsersAction) -> None:
         "ship",
         help="copy a finished training run into baselines/pretrained/ with its metadata and evaluation",
     )
-    p.add_argument("run_dir", help="the run folder of a finished `lucontrol train`")
-    p.add_argument("name", help="the agent's name (its files are NAME.zip, NAME.json, ...)")
+    p.add_argument("run_dir", nargs="?", help="the run folder of a finished `lucontrol train`")
+    p.add_argument(
+        "name", nargs="?", help="the agent's name (its files are NAME.zip, NAME.json, ...)"
+    )
+    p.add_argument(
+        "--reevaluate",
+        nargs="+",
+        metavar="NAME",
+        default=None,
+        help="fly shipped agents again on their evaluation and rewrite only its numbers",
+    )
     p.add_argument("--alias", action="append", default=[], help="another name of the agent")
     p.add_argument("--group", default=None, help="its seed group (e.g. ppo-climb)")
     p.add_argument(
