@@ -1,6 +1,6 @@
 """Compute and store the oracle's bounds: the Challenge tasks and the point-to-point suite.
 
-    lucontrol report oracle-bounds [--out lucontrol_env/data/oracle_bounds.json]
+    lucontrol report oracle-bounds (--out FILE | --update-shipped-bounds)
         [--n 24] [--seed 2026] [--intervals 200] [--coarse-intervals 40] [--only NAME ...]
 
 Every task is solved by :func:`benchmarks.oracle_runs.oracle_bound` (the same as

@@ -88,3 +88,23 @@ def test_a_second_montecarlo_into_a_folder_being_written_is_refused(tmp_path: Pa
     assert third.returncode == 0, third.stderr
     assert json.loads((out / "monte_carlo.json").read_text())["n_flights"] == 3
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mc"]  # nothing left beside it
+
+
+def test_oracle_bounds_without_out_refuses_before_any_solve(tmp_path: Path) -> None:
+    shipped = PACKAGE / "data" / "oracle_bounds.json"
+    before = hashlib.sha256(shipped.read_bytes()).hexdigest()
+    start = time.perf_counter()
+    p = run_lucontrol("report", "oracle-bounds", "--only", "challenge-1")
+    assert p.returncode == 2 and "--out FILE" in p.stderr and "--update-shipped-bounds" in p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1, p.stderr
+    assert time.perf_counter() - start < 60  # refused before CasADi or any solve
+    p = run_lucontrol("report", "oracle-bounds", "--out", str(shipped))
+    assert p.returncode == 2 and "inside the installed package folder" in p.stderr
+    p = run_lucontrol("report", "oracle-bounds", "--out", "x.json", "--update-shipped-bounds")
+    assert p.returncode == 2 and "not both" in p.stderr
+    assert hashlib.sha256(shipped.read_bytes()).hexdigest() == before
+    # reading the shipped bounds into a report needs no flag
+    report = tmp_path / "bounds.md"
+    p = run_lucontrol("report", "oracle-bounds", "--report", str(report))
+    assert p.returncode == 0, p.stderr
+    assert "E_max" in report.read_text()

@@ -49,7 +49,7 @@ def test_stored_bounds_belong_to_this_suite_and_these_tables():
 
     doc = load_bounds()
     assert doc["tables_sha256"] == load_airframe().tables_sha256, (
-        "oracle bounds are stale: lucontrol report oracle-bounds"
+        "oracle bounds are stale: lucontrol report oracle-bounds --update-shipped-bounds"
     )
     gen = doc["generator"]
     suite = {t["name"]: t for t in point_to_point_tasks(gen["n"], gen["seed"])}

@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 from benchmarks import airframe_report, climb_thrust, oracle_bounds, ray_scaling
+from benchmarks.cli._output import refuse_package_path
 from benchmarks.reproduction import lu3_diagnosis
 from lucontrol_env.io import atomic_write_text
 from lucontrol_env.tasks.point_to_point_suite import (
@@ -49,11 +50,22 @@ def _climb_thrust(args: argparse.Namespace) -> int:
 
 
 def _oracle_bounds(args: argparse.Namespace) -> int:
+    if args.out is not None and args.update_shipped_bounds:
+        raise ValueError("give --out FILE or --update-shipped-bounds, not both")
     if args.report:
-        atomic_write_text(args.report, oracle_bounds.bounds_markdown(load_bounds(args.out)))
+        source = args.out if args.out is not None else str(BOUNDS_FILE)
+        atomic_write_text(args.report, oracle_bounds.bounds_markdown(load_bounds(source)))
         return 0
+    if args.out is None and not args.update_shipped_bounds:
+        raise ValueError(
+            "report oracle-bounds needs --out FILE for the bounds it computes (maintainers: "
+            f"--update-shipped-bounds rewrites the shipped {BOUNDS_FILE.name})"
+        )
+    if args.out is not None:
+        refuse_package_path(args.out, "--out")
+    out = str(BOUNDS_FILE) if args.update_shipped_bounds else args.out
     oracle_bounds.compute_bounds(
-        args.out, args.n, args.seed, args.intervals, args.coarse_intervals, args.only
+        out, args.n, args.seed, args.intervals, args.coarse_intervals, args.only
     )
     return 0
 
@@ -111,7 +123,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     r = reports.add_parser(
         "oracle-bounds", help=_first_line(oracle_bounds.__doc__), description=oracle_bounds.__doc__
     )
-    r.add_argument("--out", default=str(BOUNDS_FILE), help="the bounds file (JSON)")
+    r.add_argument(
+        "--out",
+        default=None,
+        help="the bounds file (JSON) to write (with --report: to read; default the shipped one)",
+    )
+    r.add_argument(
+        "--update-shipped-bounds",
+        action="store_true",
+        help=f"maintainers: rewrite the shipped {BOUNDS_FILE.name} instead of --out",
+    )
     r.add_argument("--n", type=int, default=DEFAULT_SIZE, help="point-to-point tasks")
     r.add_argument("--seed", type=int, default=DEFAULT_SEED, help="seed of the task generator")
     r.add_argument("--intervals", type=int, default=200, help="collocation intervals")

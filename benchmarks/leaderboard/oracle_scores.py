@@ -39,7 +39,7 @@ def _bounds_by_name() -> tuple[dict[str, dict[str, Any]], str | None]:
     if doc.get("tables_sha256") != load_airframe().tables_sha256:
         return (
             {},
-            "the stored bounds were computed on other tables; rerun lucontrol report oracle-bounds",
+            "the stored bounds were computed on other tables; rerun lucontrol report oracle-bounds --update-shipped-bounds",
         )
     return {t["name"]: t for t in doc.get("tasks", []) if "oracle" in t}, None
 
