@@ -1,6 +1,7 @@
 """The Monte-Carlo study and the leaderboard on a Ray cluster (extra ``[distributed]``).
 
-Without an address an embedded Ray instance is started on this machine (and stopped at the end);
+Without an address an embedded Ray instance is started on this machine (and stopped at the end;
+on Linux a :mod:`benchmarks.ray_watchdog` ends its processes if the driver is killed);
 with one (``ray start --head`` prints it, e.g. ``10.0.0.1:6379``) the driver joins that cluster.
 Every node needs this package installed the same way (same version, same tables).
 
@@ -26,12 +27,15 @@ import contextlib
 import json
 import math
 import os
+import subprocess
+import sys
 import time
 from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
 
+from benchmarks import ray_watchdog
 from benchmarks.leaderboard.config import suite_cases
 from benchmarks.leaderboard.flights import fly_task, worker_init
 from benchmarks.leaderboard.runner import assemble, leaderboard_tasks
@@ -91,17 +95,47 @@ def ray_session(address: str | None = None, num_cpus: int | None = None) -> Iter
         # plain ray.init() would join).
         kwargs.update(address="local", num_cpus=num_cpus, include_dashboard=False)
     try:
-        ray.init(**kwargs)
+        context = ray.init(**kwargs)
     except (ConnectionError, RuntimeError) as exc:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise ValueError(
             f"cannot join the Ray cluster at {address!r}: {first} (a cluster started with "
             "'ray start' needs its token in ~/.ray/auth_token or RAY_AUTH_TOKEN)"
         ) from None
+    watchdog = None
     try:
+        if not address:  # the embedded instance's processes end with this one, however it ends
+            watchdog = _start_watchdog(context.address_info["session_dir"])
         yield ray
     finally:
         ray.shutdown()
+        _stop_watchdog(watchdog)
+
+
+def _start_watchdog(session_dir: str) -> subprocess.Popen[bytes] | None:
+    """The :mod:`benchmarks.ray_watchdog` of the embedded instance whose session directory is
+    ``session_dir`` (Linux only: ``None`` elsewhere); its stdin is a pipe only this process
+    writes to."""
+    if not sys.platform.startswith("linux"):
+        return None
+    return subprocess.Popen(
+        [sys.executable, "-I", "-S", ray_watchdog.__file__, session_dir],
+        stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+
+
+def _stop_watchdog(watchdog: subprocess.Popen[bytes] | None) -> None:
+    """Tell the watchdog the session ended normally (one byte), and wait for it to exit."""
+    if watchdog is None or watchdog.stdin is None:
+        return
+    with contextlib.suppress(OSError):
+        watchdog.stdin.write(b"0")
+        watchdog.stdin.close()
+    try:
+        watchdog.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        watchdog.kill()
+        watchdog.wait()
 
 
 def _auth_token_available() -> bool:

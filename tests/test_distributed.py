@@ -182,8 +182,9 @@ def test_without_ray_the_ray_backend_says_how_to_install_it() -> None:
     assert "pip install 'lucontrol[distributed]'" in p.stderr and "Traceback" not in p.stderr
 
 
-def _live_group(pgid: int) -> list[str]:
-    """Commands of the processes of group ``pgid`` that are not zombies."""
+def _live_session(sid: int) -> list[str]:
+    """Commands of the processes of session ``sid`` that are not zombies (Ray's workers have
+    process groups of their own, but stay in the driver's session)."""
     out = []
     for entry in Path("/proc").iterdir():
         if not entry.name.isdigit():
@@ -194,31 +195,33 @@ def _live_group(pgid: int) -> list[str]:
         except OSError:
             continue
         fields = stat[stat.rindex(")") + 2 :].split()
-        if int(fields[2]) == pgid and fields[0] != "Z":
+        if int(fields[3]) == sid and fields[0] != "Z":
             out.append(cmd.strip()[:80])
     return out
 
 
 @pytest.mark.slow
-def test_after_sigkill_of_the_driver_only_rays_two_agents_outlive_it_about_a_minute() -> None:
+def test_after_sigkill_of_the_driver_no_process_of_its_ray_instance_outlives_it() -> None:
     """What the README says of a SIGKILLed ``montecarlo --backend ray``: the embedded instance
-    dies with the driver, except Ray's two per-node agents, which exit within Ray's own 60 s."""
+    dies with the driver; its watchdog ends Ray's two per-node agents, which would otherwise
+    outlive it by about a minute, and exits itself (every process of the run is gone in 10 s)."""
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
     driver = subprocess.Popen(
         [sys.executable, "-m", "benchmarks.cli", "montecarlo", "--backend", "ray", "--n",
          "50000", "--json"],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env, start_new_session=True,
     )  # fmt: skip
-    deadline = time.monotonic() + 120
-    while sum("Agent" in c for c in _live_group(driver.pid)) < 2:
-        assert driver.poll() is None and time.monotonic() < deadline, "Ray's agents never started"
-        time.sleep(0.2)
-    time.sleep(2.0)
-    driver.kill()
-    driver.wait()
-    time.sleep(10.0)
-    assert all("Agent" in c for c in _live_group(driver.pid)), _live_group(driver.pid)
-    deadline = time.monotonic() + 80
-    while _live_group(driver.pid) and time.monotonic() < deadline:
-        time.sleep(1.0)
-    assert not _live_group(driver.pid), _live_group(driver.pid)
+    try:
+        deadline = time.monotonic() + 180
+        # A shard flying: the instance is up (its agents too) and the driver is in its run.
+        while not any("monte_carlo_shard" in c for c in _live_session(driver.pid)):
+            assert driver.poll() is None and time.monotonic() < deadline, "no shard ever ran"
+            time.sleep(0.2)
+        assert sum("Agent" in c for c in _live_session(driver.pid)) == 2
+    finally:
+        driver.kill()
+        driver.wait()
+    killed_at = time.monotonic()
+    while _live_session(driver.pid) and time.monotonic() < killed_at + 10.0:
+        time.sleep(0.5)
+    assert not _live_session(driver.pid), _live_session(driver.pid)
