@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pytest
 from cli_run import run_lucontrol
+from proc_table import live_processes
 
 ray = pytest.importorskip("ray")
 
@@ -185,19 +186,7 @@ def test_without_ray_the_ray_backend_says_how_to_install_it() -> None:
 def _live_session(sid: int) -> list[str]:
     """Commands of the processes of session ``sid`` that are not zombies (Ray's workers have
     process groups of their own, but stay in the driver's session)."""
-    out = []
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            stat = (entry / "stat").read_text()
-            cmd = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-        except OSError:
-            continue
-        fields = stat[stat.rindex(")") + 2 :].split()
-        if int(fields[3]) == sid and fields[0] != "Z":
-            out.append(cmd.strip()[:80])
-    return out
+    return [p.command.strip()[:80] for p in live_processes() if p.session == sid]
 
 
 @pytest.mark.slow

@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 
 import pytest
+from proc_table import live_processes
 
 REPO = Path(__file__).resolve().parents[1]
 KILLS = int(os.environ.get("LUCONTROL_FAULT_KILLS", "4"))
@@ -45,20 +46,7 @@ COMMANDS = {
 
 def _group_members(pgid: int) -> list[tuple[int, str, str]]:
     """(pid, state, command) of every process in process group ``pgid`` that is not a zombie."""
-    out = []
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            stat = (entry / "stat").read_text()
-            cmd = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-        except OSError:
-            continue
-        fields = stat[stat.rindex(")") + 2 :].split()
-        state, group = fields[0], int(fields[2])
-        if group == pgid and state != "Z":
-            out.append((int(entry.name), state, cmd[:120]))
-    return out
+    return [(p.pid, p.state, p.command[:120]) for p in live_processes() if p.group == pgid]
 
 
 def _digest(folder: Path) -> dict[str, str]:
