@@ -43,7 +43,7 @@ from baselines.policy import BasePolicy
 from lucontrol_env.model.airframe import Airframe, load_airframe
 from lucontrol_env.model.state import N_STATE
 from lucontrol_env.sim.action import ActionMap
-from lucontrol_env.sim.observation import OBS_SLICES
+from lucontrol_env.sim.observation import OBS_DIM, OBS_SLICES, as_observation_batch
 from lucontrol_env.tasks.catalog import (
     CLIMB_CONTROLLED,
     CLIMB_ID,
@@ -199,6 +199,16 @@ class LuController(BasePolicy):
     def delta_s(self) -> float:
         """The fixed horizon (laws I and III; law II's starting value)."""
         return float(self.params[lu_law.P_DELTA])
+
+    def compile_kernels(self) -> None:
+        """Compile the law's kernel for one observation (what a single env's flight calls), on
+        throw-away arrays: the policy's own state is untouched."""
+        obs, _ = as_observation_batch(np.zeros(OBS_DIM), self.observation_dtype)
+        lu_law.control_batch(
+            self._m, obs, self._lower, self._upper, self.params, self.weights,
+            np.full(1, self.delta_s), np.full(1, -np.inf), np.zeros(1, dtype=np.bool_),
+            np.empty((1, 2), dtype=np.float32), np.empty(1),
+        )  # fmt: skip
 
     def _predict_batch(self, obs: np.ndarray, episode_start: np.ndarray) -> np.ndarray:
         """Actions in [-1, 1]^2 (float32) of the batch; ``self.last_extras["delta_s"]`` holds the

@@ -90,7 +90,7 @@ _GOLDEN = 0.5 * (3.0 - np.sqrt(5.0))
 _SQRT_EPS = np.sqrt(2.2e-16)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def build_quadratic(form: int, delta_s: float, w: np.ndarray, weights: np.ndarray) -> None:
     """Fill the residual rows ``R, M0, M1, Q`` of ``w`` for the Eq. 6 (form 0) or Eq. 24 (form 1)
     index at horizon ``delta_s``; ``weights`` (3, 3) are Q1, Q2, Q3 diagonals, masked here."""
@@ -121,7 +121,7 @@ def build_quadratic(form: int, delta_s: float, w: np.ndarray, weights: np.ndarra
         w[W_Q, 6 + i] = q3
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def quadratic_cost(w: np.ndarray, du0: float, du1: float) -> float:
     """``J(du) = 1/2 sum Q_i (R_i + M_i du)^2`` of the rows in ``w``."""
     j = 0.0
@@ -131,7 +131,7 @@ def quadratic_cost(w: np.ndarray, du0: float, du1: float) -> float:
     return 0.5 * j
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _normal_equations(
     w: np.ndarray, r0: float, r1: float, reg_rel: float
 ) -> tuple[float, float, float, float, float, bool]:
@@ -154,12 +154,12 @@ def _normal_equations(
     return a00 + lam, a01, a11 + lam, c0, c1, True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _qp_value(a00, a01, a11, c0, c1, z0, z1) -> float:
     return 0.5 * (a00 * z0 * z0 + 2.0 * a01 * z0 * z1 + a11 * z1 * z1) + c0 * z0 + c1 * z1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def solve_box_qp(
     a00: float, a01: float, a11: float, c0: float, c1: float,
     lo0: float, hi0: float, lo1: float, hi1: float,
@@ -336,45 +336,18 @@ def optimal_delta(
     return best_d, best_c - tie_weight * np.log(best_d / _CANDIDATE_DELTA_S) ** 2
 
 
-@njit(cache=True)
-def control_one(
-    m: ModelArrays, obs: np.ndarray, lower: np.ndarray, upper: np.ndarray, params: np.ndarray,
-    weights: np.ndarray, w: np.ndarray, delta_filter: np.ndarray, time_prev: np.ndarray,
-    start: bool, i: int, out_action: np.ndarray, out_delta: np.ndarray,
+@njit(cache=True, inline="always")
+def _apply_increment(
+    w: np.ndarray, lower: np.ndarray, upper: np.ndarray, params: np.ndarray, weights: np.ndarray,
+    ok: bool, delta: float, i: int, out_action: np.ndarray, out_delta: np.ndarray,
 ) -> None:  # fmt: skip
-    """Control of observation ``obs`` (row ``i`` of the batch) into ``out_action[i]`` ([-1, 1]^2,
-    float32) and the horizon used into ``out_delta[i]``."""
-    law = int(params[P_LAW])
-    sat = int(params[P_SAT])
-    reg = params[P_REG]
-    delta = params[P_DELTA]
-    ok = prepare_terms(m, obs, lower, upper, w)
+    """The control at horizon ``delta`` (the current control if ``ok`` is false) into
+    ``out_action[i]`` ([-1, 1]^2, float32) and ``delta`` into ``out_delta[i]``."""
     d0 = d1 = 0.0
     if ok:
-        if law == LAW_II:
-            d_star, _ = optimal_delta(
-                w,
-                weights,
-                lower,
-                upper,
-                sat,
-                reg,
-                params[P_DMIN],
-                params[P_DMAX],
-                params[P_XTOL],
-                params[P_TIE],
-            )
-            t_now = obs[OBS_TIME] * TIME_SCALE_S
-            tau = params[P_TAU]
-            if tau > 0.0 and not start and t_now > time_prev[i]:
-                alpha = 1.0 - np.exp(-(t_now - time_prev[i]) / tau)
-                delta = delta_filter[i] + alpha * (d_star - delta_filter[i])
-            else:
-                delta = d_star
-            delta_filter[i] = delta
-            time_prev[i] = t_now
-        build_quadratic(1 if law == LAW_III else 0, delta, w, weights)
-        d0, d1, _, _ = solve_increment(w, lower, upper, sat, reg)
+        form = 1 if int(params[P_LAW]) == LAW_III else 0
+        build_quadratic(form, delta, w, weights)
+        d0, d1, _, _ = solve_increment(w, lower, upper, int(params[P_SAT]), params[P_REG])
     for j in range(2):
         u = w[W_U, j] + (d0 if j == 0 else d1)
         # ActionMap.to_action, compiled here: mapping outside the kernel would cost each
@@ -385,22 +358,75 @@ def control_one(
 
 
 @njit(cache=True)
-def _control_range(m, obs, lower, upper, params, weights, delta_filter, time_prev, starts,
-                   lo, hi, out_action, out_delta):  # fmt: skip
+def control_one(
+    m: ModelArrays, obs: np.ndarray, lower: np.ndarray, upper: np.ndarray, params: np.ndarray,
+    weights: np.ndarray, w: np.ndarray, delta_filter: np.ndarray, time_prev: np.ndarray,
+    start: bool, i: int, out_action: np.ndarray, out_delta: np.ndarray,
+) -> None:  # fmt: skip
+    """Controllers I and III (the fixed horizon ``params[P_DELTA]``): the control of observation
+    ``obs`` (row ``i`` of the batch) into ``out_action[i]`` ([-1, 1]^2, float32) and the horizon
+    into ``out_delta[i]``. (``delta_filter``, ``time_prev`` and ``start`` are controller II's.)"""
+    ok = prepare_terms(m, obs, lower, upper, w)
+    _apply_increment(
+        w, lower, upper, params, weights, ok, params[P_DELTA], i, out_action, out_delta
+    )
+
+
+@njit(cache=True)
+def control_one_searched(
+    m: ModelArrays, obs: np.ndarray, lower: np.ndarray, upper: np.ndarray, params: np.ndarray,
+    weights: np.ndarray, w: np.ndarray, delta_filter: np.ndarray, time_prev: np.ndarray,
+    start: bool, i: int, out_action: np.ndarray, out_delta: np.ndarray,
+) -> None:  # fmt: skip
+    """Controller II: as :func:`control_one` at the horizon :func:`optimal_delta` finds (filtered
+    with time constant ``params[P_TAU]`` over the row's ``delta_filter``, ``time_prev``)."""
+    ok = prepare_terms(m, obs, lower, upper, w)
+    delta = params[P_DELTA]
+    if ok:
+        d_star, _ = optimal_delta(
+            w, weights, lower, upper, int(params[P_SAT]), params[P_REG], params[P_DMIN],
+            params[P_DMAX], params[P_XTOL], params[P_TIE],
+        )  # fmt: skip
+        t_now = obs[OBS_TIME] * TIME_SCALE_S
+        tau = params[P_TAU]
+        if tau > 0.0 and not start and t_now > time_prev[i]:
+            alpha = 1.0 - np.exp(-(t_now - time_prev[i]) / tau)
+            delta = delta_filter[i] + alpha * (d_star - delta_filter[i])
+        else:
+            delta = d_star
+        delta_filter[i] = delta
+        time_prev[i] = t_now
+    _apply_increment(w, lower, upper, params, weights, ok, delta, i, out_action, out_delta)
+
+
+# The batch kernels, one pair (serial, parallel) per horizon rule, so that a law compiles only its
+# own: controllers I and III never compile controller II's horizon search.
+
+
+@njit(cache=True, inline="always")
+def _fixed_range(m, obs, lower, upper, params, weights, delta_filter, time_prev, starts,
+                 lo, hi, out_action, out_delta):  # fmt: skip
     w = np.zeros((N_WORK_ROWS, 9))
     for i in range(lo, hi):
-        control_one(
-            m, obs[i], lower, upper, params, weights, w, delta_filter, time_prev, starts[i], i,
-            out_action, out_delta,
-        )  # fmt: skip
+        control_one(m, obs[i], lower, upper, params, weights, w, delta_filter, time_prev,
+                    starts[i], i, out_action, out_delta)  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _searched_range(m, obs, lower, upper, params, weights, delta_filter, time_prev, starts,
+                    lo, hi, out_action, out_delta):  # fmt: skip
+    w = np.zeros((N_WORK_ROWS, 9))
+    for i in range(lo, hi):
+        control_one_searched(m, obs[i], lower, upper, params, weights, w, delta_filter,
+                             time_prev, starts[i], i, out_action, out_delta)  # fmt: skip
 
 
 @njit(cache=True)
 def control_batch_serial(m, obs, lower, upper, params, weights, delta_filter, time_prev, starts,
                          out_action, out_delta):  # fmt: skip
     """Controls of a batch ``obs`` (N, 40) in one thread; see :func:`control_one`."""
-    _control_range(m, obs, lower, upper, params, weights, delta_filter, time_prev, starts, 0,
-                   obs.shape[0], out_action, out_delta)  # fmt: skip
+    _fixed_range(m, obs, lower, upper, params, weights, delta_filter, time_prev, starts, 0,
+                 obs.shape[0], out_action, out_delta)  # fmt: skip
 
 
 @njit(cache=True, parallel=True)
@@ -410,15 +436,37 @@ def control_batch_parallel(m, obs, lower, upper, params, weights, delta_filter, 
     n = obs.shape[0]
     n_chunks = min(n, 256)
     for c in prange(n_chunks):
-        lo = c * n // n_chunks
-        hi = (c + 1) * n // n_chunks
-        _control_range(m, obs, lower, upper, params, weights, delta_filter, time_prev, starts,
-                       lo, hi, out_action, out_delta)  # fmt: skip
+        _fixed_range(m, obs, lower, upper, params, weights, delta_filter, time_prev, starts,
+                     c * n // n_chunks, (c + 1) * n // n_chunks, out_action, out_delta)  # fmt: skip
+
+
+@njit(cache=True)
+def control_batch_serial_searched(m, obs, lower, upper, params, weights, delta_filter, time_prev,
+                                  starts, out_action, out_delta):  # fmt: skip
+    """:func:`control_batch_serial` for controller II (:func:`control_one_searched`)."""
+    _searched_range(m, obs, lower, upper, params, weights, delta_filter, time_prev, starts, 0,
+                    obs.shape[0], out_action, out_delta)  # fmt: skip
+
+
+@njit(cache=True, parallel=True)
+def control_batch_parallel_searched(m, obs, lower, upper, params, weights, delta_filter,
+                                    time_prev, starts, out_action, out_delta):  # fmt: skip
+    """:func:`control_batch_parallel` for controller II (:func:`control_one_searched`)."""
+    n = obs.shape[0]
+    n_chunks = min(n, 256)
+    for c in prange(n_chunks):
+        _searched_range(m, obs, lower, upper, params, weights, delta_filter, time_prev, starts,
+                        c * n // n_chunks, (c + 1) * n // n_chunks, out_action, out_delta)  # fmt: skip
 
 
 def control_batch(m, obs, lower, upper, params, weights, delta_filter, time_prev, starts,
                   out_action, out_delta) -> None:  # fmt: skip
-    """Dispatch to the serial kernel for small batches and the parallel one for large."""
-    kernel = control_batch_parallel if obs.shape[0] >= _PARALLEL_MIN_BATCH else control_batch_serial
+    """The law's kernel (controller II's or the fixed-horizon one), serial for small batches and
+    parallel for large."""
+    parallel = obs.shape[0] >= _PARALLEL_MIN_BATCH
+    if int(params[P_LAW]) == LAW_II:
+        kernel = control_batch_parallel_searched if parallel else control_batch_serial_searched
+    else:
+        kernel = control_batch_parallel if parallel else control_batch_serial
     kernel(m, obs, lower, upper, params, weights, delta_filter, time_prev, starts, out_action,
            out_delta)  # fmt: skip

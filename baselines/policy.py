@@ -64,6 +64,11 @@ class BasePolicy:
             )
         return (action[0] if single else action), state
 
+    def compile_kernels(self) -> None:
+        """Compile the policy's compiled code now, without flying or changing its state, so that a
+        caller can overlap it with other work (:mod:`lucontrol_env.envs.compile_ahead`); a policy
+        without compiled code does nothing."""
+
     def _predict_batch(self, obs: np.ndarray, episode_start: np.ndarray) -> np.ndarray:
         """Actions ``(N, 2)`` of the observations ``obs`` ``(N, OBS_DIM)``.
 

@@ -318,13 +318,15 @@ def extended_benchmarks(seconds: float = 2.0, quick: bool = False) -> dict[str, 
 COLD_START_COMMAND = ("fly", "LuClimb-v0", "--policy", "lu3")
 
 
-def cold_start_benchmark(timeout_s: float = 900.0) -> dict[str, Any]:
+def cold_start_benchmark(timeout_s: float = 900.0, runs: int = 3) -> dict[str, Any]:
     """Wall and CPU time of ``lucontrol fly LuClimb-v0 --policy lu3`` with an empty compile cache
-    (a fresh install's first run, compiling the flight model and Lu III), then again warm.
+    (a fresh install's first run, compiling the flight model and Lu III), ``runs`` times, each in
+    a new empty cache, then once warm; the medians are reported with every run.
 
     Each run is a fresh process with ``LUCONTROL_NUMBA_CACHE`` pointing at a new temporary
-    directory; CPU time is the child's user + system time (what the compile costs, whatever else
-    the machine runs).
+    directory; CPU time is the child's user + system time, its second compile process included
+    (:mod:`lucontrol_env.envs.compile_ahead`): what the compile costs, whatever else the machine
+    runs.
     """
     import os
     import resource
@@ -332,30 +334,51 @@ def cold_start_benchmark(timeout_s: float = 900.0) -> dict[str, Any]:
     import sys
     import tempfile
 
-    out: dict[str, Any] = {"command": "lucontrol " + " ".join(COLD_START_COMMAND)}
-    with tempfile.TemporaryDirectory(prefix="lucontrol-cold-") as cache:
-        env = {**os.environ, "LUCONTROL_NUMBA_CACHE": cache}
-        env.pop("NUMBA_CACHE_DIR", None)
-        for label in ("cold", "warm"):
-            before = resource.getrusage(resource.RUSAGE_CHILDREN)
-            t0 = time.perf_counter()
-            try:
-                proc = subprocess.run(
-                    [sys.executable, "-m", "benchmarks.cli", *COLD_START_COMMAND],
-                    env=env, capture_output=True, text=True, timeout=timeout_s,
-                )  # fmt: skip
-            except subprocess.TimeoutExpired:
-                return {"skipped": f"the {label} run took over {timeout_s:g} s"}
-            wall = time.perf_counter() - t0
-            after = resource.getrusage(resource.RUSAGE_CHILDREN)
-            if proc.returncode != 0:
-                last = (proc.stderr.strip().splitlines() or ["no message"])[-1]
-                return {"skipped": f"the {label} run failed: {last}"}
-            out[f"{label}_wall_s"] = wall
-            out[f"{label}_cpu_s"] = (after.ru_utime - before.ru_utime) + (
-                after.ru_stime - before.ru_stime
-            )
-    return out
+    def timed(env: dict[str, str], label: str) -> tuple[float, float] | str:
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t0 = time.perf_counter()
+        try:
+            proc = subprocess.run(
+                [sys.executable, "-m", "benchmarks.cli", *COLD_START_COMMAND],
+                env=env, capture_output=True, text=True, timeout=timeout_s,
+            )  # fmt: skip
+        except subprocess.TimeoutExpired:
+            return f"the {label} run took over {timeout_s:g} s"
+        wall = time.perf_counter() - t0
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        if proc.returncode != 0:
+            last = (proc.stderr.strip().splitlines() or ["no message"])[-1]
+            return f"the {label} run failed: {last}"
+        cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+        return wall, cpu
+
+    base = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR",)}
+    walls: list[float] = []
+    cpus: list[float] = []
+    warm: tuple[float, float] | str = "not run"
+    for run in range(runs):
+        with tempfile.TemporaryDirectory(prefix="lucontrol-cold-") as cache:
+            env = {**base, "LUCONTROL_NUMBA_CACHE": cache}
+            cold = timed(env, "cold")
+            if isinstance(cold, str):
+                return {"skipped": cold}
+            walls.append(cold[0])
+            cpus.append(cold[1])
+            if run == runs - 1:
+                warm = timed(env, "warm")
+    if isinstance(warm, str):
+        return {"skipped": warm}
+    return {
+        "command": "lucontrol " + " ".join(COLD_START_COMMAND),
+        "cold_wall_s": float(np.median(walls)),
+        "cold_cpu_s": float(np.median(cpus)),
+        "cold_wall_runs_s": walls,
+        "warm_wall_s": warm[0],
+        "warm_cpu_s": warm[1],
+        "cpus": len(os.sched_getaffinity(0))
+        if hasattr(os, "sched_getaffinity")
+        else os.cpu_count(),
+    }
 
 
 #: Flights of the benchmark's Monte-Carlo study.

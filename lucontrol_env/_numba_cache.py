@@ -81,9 +81,11 @@ def source_hash(root: Path = _ROOT) -> str:
     return digest.hexdigest()[:16]
 
 
+_FIRST_RUN = False
+
 #: Printed (stderr) by the first process on these sources: the flight model compiles now.
 FIRST_RUN_MESSAGE = (
-    "lucontrol: compiling the flight model, first run only (about 30 s; cached in {path})"
+    "lucontrol: compiling the flight model, first run only (about 15-30 s; cached in {path})"
 )
 
 
@@ -107,4 +109,12 @@ def configure_cache() -> None:
             fh.write(f"{os.getpid()}\n")
     except OSError:
         return
+    global _FIRST_RUN
+    _FIRST_RUN = True
     print(FIRST_RUN_MESSAGE.format(path=target), file=sys.stderr, flush=True)
+
+
+def first_run() -> bool:
+    """Whether this process is the first on the current sources' compile cache (it created the
+    cache, so nothing of the flight model is compiled yet)."""
+    return _FIRST_RUN

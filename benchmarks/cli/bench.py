@@ -112,9 +112,10 @@ def format_report(result: dict[str, Any]) -> str:
     cold = result.get("cold_start")
     if cold:
         lines += _section("first run", cold, lambda c: [
-            f"first run of `{c['command']}` (empty compile cache): {c['cold_wall_s']:.1f} s "
-            f"({c['cold_cpu_s']:.1f} s CPU); again, cached: {c['warm_wall_s']:.1f} s "
-            f"({c['warm_cpu_s']:.1f} s CPU)"
+            f"first run of `{c['command']}` (empty compile cache, median of "
+            f"{len(c['cold_wall_runs_s'])}: {', '.join(f'{w:.1f}' for w in c['cold_wall_runs_s'])} s): "
+            f"{c['cold_wall_s']:.1f} s ({c['cold_cpu_s']:.1f} s CPU, {c['cpus']} CPUs); again, "
+            f"cached: {c['warm_wall_s']:.1f} s ({c['warm_cpu_s']:.1f} s CPU)"
         ])  # fmt: skip
     return "\n".join(lines)
 

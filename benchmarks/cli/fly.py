@@ -12,6 +12,7 @@ from baselines.plotting import plot_flights
 from baselines.registry import make_policy
 from benchmarks.cli._common import add_scenario_arguments, print_human, scenario_kwargs
 from benchmarks.cli._output import check_figure_path
+from lucontrol_env.envs.compile_ahead import compile_for_flight
 from lucontrol_env.envs.flight_env import LuFlightEnv
 from lucontrol_env.envs.rollout import fly
 from lucontrol_env.io import print_json
@@ -43,6 +44,7 @@ def _fly(args: argparse.Namespace) -> int:
             policy = make_policy(args.policy, args.env_id, env)
     except TypeError as exc:
         raise ValueError(f"bad argument for {args.env_id}: {exc}") from exc
+    compile_for_flight(args.env_id, kwargs, env, policy)  # on a fresh cache, in two processes
     record = fly(env, policy, seed=args.seed)
     out = {
         "env_id": args.env_id,

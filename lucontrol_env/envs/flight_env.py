@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 import gymnasium as gym
+import numba
 import numpy as np
 
 from lucontrol_env.envs.config import (
@@ -144,6 +145,19 @@ class LuFlightEnv(gym.Env):
             "aero_scale": np.array(scale, dtype=np.float64),  # (3,): vector envs stack it
         }
         return core.obs[0].copy(), info
+
+    def compile_kernels(
+        self, *, start: bool = True, step: bool = True, action_dtype: Any = np.float32
+    ) -> None:
+        """Compile the flight core's kernels now, without flying or changing the env: the start
+        of a flight (:meth:`reset`'s) and the step for actions of ``action_dtype`` (float32, the
+        policies' and SB3's, or float64: each has its own specialisation)."""
+        if start:
+            self.core.compile_start()
+        if step:
+            action = np.zeros(2, dtype=np.dtype(action_dtype))
+            arrays = (self._table_array, self._flights, self._all_obs, action)
+            step_one.compile(tuple(numba.typeof(a) for a in arrays))
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Fly one control interval. Raises ValueError on a NaN/inf or wrongly shaped action."""

@@ -285,6 +285,16 @@ class FlightCore:
         )  # fmt: skip
         return status
 
+    def compile_start(self) -> None:
+        """Compile :meth:`start`'s kernel for this core's arrays now, without starting a flight
+        (loaded from the compile cache when it is there)."""
+        args = (
+            self.table.table, self.flights, self.obs, np.zeros(1, dtype=np.int64),
+            np.zeros((1, 6)), np.zeros(1, dtype=np.int64), np.ones((1, 3)),
+            np.zeros(1, dtype=np.int8),
+        )  # fmt: skip
+        start_flights.compile(tuple(numba.typeof(a) for a in args))
+
     # ------------------------------------------------------------------ stepping
     def step(self, actions: np.ndarray, n_threads: int = 1) -> int:
         """Step every aircraft not flagged ``ended`` with its row of ``actions`` (float64 (N, 2));
