@@ -69,14 +69,18 @@ def sb3_env(meta: dict[str, Any], env_id: str | None = None) -> dict[str, Any]:
 
 @lru_cache(maxsize=1)
 def _catalogue() -> dict[str, dict[str, Any]]:
-    """name (and alias) -> metadata with ``path``; models without a zip are skipped."""
+    """name (and alias) -> metadata with ``path``; models without a zip are skipped, except the
+    agents of one task each that a ``tasks`` file groups (see :func:`family_member`)."""
     out: dict[str, dict[str, Any]] = {}
     for meta_path in sorted(PRETRAINED_DIR.glob("*.json")):
         zip_path = meta_path.with_suffix(".zip")
-        if not zip_path.is_file():
-            continue
         meta = json.loads(meta_path.read_text())
         name = meta.get("name", meta_path.stem)
+        if "tasks" in meta:  # one agent per env id (the files of the members name them)
+            out[name] = {**meta, "name": name, "env_ids": list(meta["tasks"]), "alias_of": None}
+            continue
+        if not zip_path.is_file():
+            continue
         stats = zip_path.with_name(zip_path.stem + "_vecnormalize.pkl")
         entry = {
             **meta,
@@ -93,9 +97,38 @@ def _catalogue() -> dict[str, dict[str, Any]]:
 
 
 def pretrained_names(include_aliases: bool = False) -> list[str]:
-    """Names of the shipped agents (each model once unless ``include_aliases``)."""
+    """Names of the shipped models (each once unless ``include_aliases``; not the families)."""
     cat = _catalogue()
-    return sorted(n for n, m in cat.items() if include_aliases or m["alias_of"] is None)
+    return sorted(
+        n for n, m in cat.items() if "path" in m and (include_aliases or m["alias_of"] is None)
+    )
+
+
+def family_names() -> list[str]:
+    """Names of the shipped families (one agent per task; see :func:`family_member`)."""
+    return sorted(n for n, m in _catalogue().items() if "tasks" in m)
+
+
+def entry_names() -> list[str]:
+    """The shipped agents as leaderboard entries: each family once, each model that is no
+    family's member once (no aliases)."""
+    members = {m for f in family_names() for m in _catalogue()[f]["tasks"].values()}
+    return sorted(family_names() + [n for n in pretrained_names() if n not in members])
+
+
+def family_member(name: str, env_id: str) -> str:
+    """The member of the family ``name`` (one agent per task, its metadata's ``tasks``: env id ->
+    agent) that flies ``env_id``.
+
+    Raises:
+        ValueError: If the family has no agent for ``env_id`` (naming the ids it has).
+    """
+    tasks = _catalogue()[name]["tasks"]
+    if env_id not in tasks:
+        raise ValueError(
+            f"{name} is one agent per task, trained for {', '.join(tasks)}; none for {env_id}"
+        )
+    return str(tasks[env_id])
 
 
 def pretrained_info(name: str) -> dict[str, Any] | None:
@@ -103,15 +136,18 @@ def pretrained_info(name: str) -> dict[str, Any] | None:
     return _catalogue().get(name)
 
 
-def load_pretrained(name: str) -> SB3Policy:
-    """Load a shipped agent as an :class:`baselines.sb3_loading.SB3Policy`.
+def load_pretrained(name: str, env_id: str | None = None) -> SB3Policy:
+    """Load a shipped agent as an :class:`baselines.sb3_loading.SB3Policy` (of a family: its
+    member for ``env_id``).
 
     Raises:
-        ValueError: If ``name`` is not a shipped agent.
+        ValueError: If ``name`` is not a shipped agent, or a family without an agent for ``env_id``.
     """
     meta = pretrained_info(name)
     if meta is None:
         raise ValueError(
             f"no pretrained agent {name!r}; shipped: {', '.join(pretrained_names(True)) or 'none'}"
         )
+    if "tasks" in meta:
+        return load_pretrained(family_member(name, env_id or ""), env_id)
     return load_sb3_policy(meta["path"])

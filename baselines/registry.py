@@ -19,7 +19,7 @@ from baselines.lu import CONTROLLERS, make_controller
 from baselines.lu_gamma import make_lu_gamma
 from baselines.nmpc import make_nmpc
 from baselines.open_loop import make_open_loop
-from baselines.pretrained import load_pretrained, pretrained_names
+from baselines.pretrained import family_names, load_pretrained, pretrained_names
 from baselines.sb3_loading import load_sb3_policy
 from baselines.simple import RandomPolicy, TrimHoldPolicy
 from lucontrol_env.envs.config import MAX_CONTROL_DT_S, MIN_CONTROL_DT_S, check_control_dt
@@ -45,7 +45,7 @@ def _controller(name: str) -> PolicyFactory:
 
 def _pretrained(name: str) -> PolicyFactory:
     def build(env_id: str, env: Any) -> Any:
-        return load_pretrained(name)
+        return load_pretrained(name, env_id)
 
     return build
 
@@ -60,6 +60,7 @@ POLICIES: Mapping[str, PolicyFactory] = MappingProxyType(
         "open-loop": make_open_loop,
         "nmpc": make_nmpc,
         **{name: _pretrained(name) for name in pretrained_names(include_aliases=True)},
+        **{name: _pretrained(name) for name in family_names()},
     }
 )
 

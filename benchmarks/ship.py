@@ -2,6 +2,7 @@
 
     lucontrol ship RUN_DIR NAME [--alias A] [--group G]
     lucontrol ship --reevaluate NAME [NAME ...]
+    lucontrol ship --family NAME MEMBER [MEMBER ...] [--group G]
 
 writes ``NAME.zip``, ``NAME_vecnormalize.pkl`` (if any) and ``NAME.json``: the run's ``model.json``
 (command, seed, timesteps, wall time, library versions, env kwargs, hyperparameters) plus
@@ -10,7 +11,9 @@ writes ``NAME.zip``, ``NAME_vecnormalize.pkl`` (if any) and ``NAME.json``: the r
 :func:`baselines.sb3_loading.load_sb3_policy`, as users will) on the nominal case of each env it was
 trained on and on ``n_mc`` seeded random combined perturbations of it, stamped with the package
 version and the tables' SHA-256. ``--reevaluate`` flies shipped agents again on their evaluation
-and rewrites only their ``eval``.
+and rewrites only their ``eval``. ``--family`` writes ``NAME.json`` naming shipped agents of one
+task each (``tasks``: env id -> agent, from each member's training env id): one entry that flies
+each task with its own agent (:func:`baselines.pretrained.family_member`).
 """
 
 from __future__ import annotations
@@ -99,3 +102,44 @@ def reevaluate_shipped(name: str, dest: Path = PRETRAINED_DIR) -> dict[str, Any]
     meta["eval"] = evaluation
     atomic_write_text(meta_path, json.dumps(to_jsonable(meta), indent=2))
     return evaluation
+
+
+def ship_family(
+    name: str, members: list[str], group: str | None = None, dest: Path = PRETRAINED_DIR
+) -> Path:
+    """Write ``dest/name.json``: the family of the shipped agents ``members``, one per env id
+    (see the module docstring), with the algorithm, stamp and training budgets of its members.
+
+    Raises:
+        ValueError: If a member is not shipped, was trained on several env ids, or two members
+            share an env id, or they differ in algorithm.
+    """
+    tasks: dict[str, str] = {}
+    metas = []
+    for member in members:
+        path = dest / f"{member}.json"
+        if not path.is_file():
+            raise ValueError(f"--family member {member!r} is not shipped ({path} is missing)")
+        meta = json.loads(path.read_text())
+        ids = meta.get("env_ids") or [meta["env_id"]]
+        if len(ids) != 1:
+            raise ValueError(f"--family member {member!r} was trained on several env ids {ids}")
+        if ids[0] in tasks:
+            raise ValueError(f"--family members {tasks[ids[0]]!r} and {member!r} share {ids[0]}")
+        tasks[ids[0]] = member
+        metas.append(meta)
+    algos = {m.get("algo") for m in metas}
+    if len(algos) != 1:
+        raise ValueError(f"--family members differ in algorithm: {sorted(map(str, algos))}")
+    family = {
+        "name": name,
+        "group": group,
+        "algo": algos.pop(),
+        "tasks": tasks,
+        "timesteps": {m["env_id"]: m.get("timesteps") for m in metas},
+        "wall_time_s": {m["env_id"]: m.get("wall_time_s") for m in metas},
+        **model_stamp(),
+    }
+    path = dest / f"{name}.json"
+    atomic_write_text(path, json.dumps(to_jsonable(family), indent=2))
+    return path

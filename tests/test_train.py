@@ -154,6 +154,15 @@ def test_tiny_run_writes_checkpoints_and_resumes(tmp_path, algo):
     assert second.run_dir == run
     assert second.timesteps >= 512
     assert second.wall_time_s >= first.wall_time_s
+    # the paper's metrics of every evaluation episode, at the evaluations' steps, resumed too
+    with (
+        np.load(run / "eval" / "evaluations.npz") as ev,
+        np.load(run / "eval" / "metrics.npz") as m,
+    ):
+        assert m["timesteps"].tolist() == ev["timesteps"].tolist()
+        assert m["E_max_ft"].shape == ev["results"].shape
+        assert np.all(np.isfinite(m["E_max_ft"])) and np.all(m["E_max_ft"] >= m["E_bar_ft"])
+        assert np.all(m["max_mach_error"] >= 0.0)
     meta = json.loads((run / "model.json").read_text())
     assert meta["timesteps"] == second.timesteps and meta["seed"] == 0
     assert meta["command"].startswith(f"lucontrol train --algo {algo} --env LuChallenge1-v0")
@@ -191,11 +200,17 @@ def test_rl_zoo_trains_with_our_hyperparameters(tmp_path):
     assert list(tmp_path.rglob("vecnormalize.pkl"))
 
 
-def test_batched_wrappers_match_the_per_env_wrappers():
+@pytest.mark.parametrize(
+    ("conf", "env_id"),
+    [("ppo.yml", "LuChallenge1-v0"), ("ppo_challenge.yml", "LuChallenge2-v0")],
+)
+def test_batched_wrappers_match_the_per_env_wrappers(conf, env_id):
     from baselines.rl.config import TrainConfig
     from baselines.rl.train import load_entry, make_vec_env
 
-    cfg = TrainConfig(algo="ppo", env_id="LuChallenge1-v0", n_envs=3)
+    cfg = TrainConfig(
+        algo="ppo", env_id=env_id, n_envs=3, hyperparams_file=str(HYPERPARAMS_DIR / conf)
+    )
     entry = load_entry(cfg)
     entry.env_kwargs = {"control_dt_s": 0.1}  # no randomisation: both stacks fly the same cases
     native = make_vec_env(cfg, entry, 3, 0, None, "native")

@@ -60,7 +60,52 @@ class ResumableEvalCallback(EvalCallback):
     it cut short.
     """
 
+    #: The episode metrics recorded per evaluation episode in ``metrics.npz`` beside
+    #: ``evaluations.npz`` (arrays (evaluations, episodes), with ``timesteps``).
+    EPISODE_METRICS: tuple[str, ...] = (
+        "E_max_ft", "E_bar_ft", "max_mach_error", "crashed", "departed",
+    )  # fmt: skip
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._episode_rows: list[dict[str, float]] = []
+        self.evaluations_metrics: list[dict[str, list[float]]] = []
+
+    def _log_success_callback(self, locals_: dict[str, Any], globals_: dict[str, Any]) -> None:
+        super()._log_success_callback(locals_, globals_)
+        if locals_.get("done"):
+            metrics = locals_["info"].get("episode_metrics")
+            if metrics is not None:
+                self._episode_rows.append(
+                    {k: float(metrics.get(k, np.nan)) for k in self.EPISODE_METRICS}
+                )
+
     def _on_step(self) -> bool:
+        evaluated = len(self.evaluations_timesteps)
+        self._episode_rows = []
+        going_on = self._evaluate_and_save()
+        if len(self.evaluations_timesteps) > evaluated and self._episode_rows:
+            self.evaluations_metrics.append(
+                {k: [r[k] for r in self._episode_rows] for k in self.EPISODE_METRICS}
+            )
+            self._save_metrics()
+        return going_on
+
+    def _save_metrics(self) -> None:
+        """``metrics.npz``: the paper's metrics of every evaluation episode, written atomically."""
+        if self.log_path is None:
+            return
+        final = Path(self.log_path).with_name("metrics.npz")
+        tmp = final.with_name(".metrics.tmp.npz")
+        n = len(self.evaluations_metrics)
+        arrays: dict[str, Any] = {
+            k: np.array([row[k] for row in self.evaluations_metrics]) for k in self.EPISODE_METRICS
+        }
+        arrays["timesteps"] = np.array(self.evaluations_timesteps[-n:])
+        np.savez(tmp, **arrays)
+        os.replace(tmp, final)
+
+    def _evaluate_and_save(self) -> bool:
         if self.log_path is None:
             return super()._on_step()
         final = Path(self.log_path + ".npz")
@@ -98,6 +143,14 @@ class ResumableEvalCallback(EvalCallback):
         self.evaluations_successes = [successes[i] for i in keep if i < len(successes)]
         if self.evaluations_results:
             self.best_mean_reward = max(float(np.mean(r)) for r in self.evaluations_results)
+        try:
+            with np.load(path.with_name("metrics.npz")) as saved:
+                keep_m = [i for i, t in enumerate(saved["timesteps"].tolist()) if t <= start]
+                self.evaluations_metrics = [
+                    {k: saved[k][i].tolist() for k in self.EPISODE_METRICS} for i in keep_m
+                ]
+        except (OSError, KeyError, ValueError, EOFError):
+            self.evaluations_metrics = []
 
 
 def _model_bytes(model: Any) -> bytes:

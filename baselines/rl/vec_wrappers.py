@@ -18,6 +18,7 @@ from baselines.rl.wrappers import (
     INCREMENT_GAIN,
     TrainingReward,
     TrainingRewardWide,
+    WideSpeedReward,
     incremental_to_env_action,
     tracking_reward,
 )
@@ -98,11 +99,32 @@ class VecTrainingRewardWide(VecTrainingReward):
     TERMS = TrainingRewardWide.TERMS
 
 
+class VecWideSpeedReward(VecEnvWrapper):
+    """:class:`baselines.rl.wrappers.WideSpeedReward` for a VecEnv (ended environments are scored on
+    ``infos[i]["terminal_observation"]``)."""
+
+    TERMS = WideSpeedReward.TERMS
+
+    def reset(self) -> np.ndarray:
+        return _array(self.venv.reset())
+
+    def step_wait(self) -> Any:
+        obs, rewards, dones, infos = self.venv.step_wait()
+        after = np.array(obs, dtype=np.float32, copy=True)
+        for i in np.flatnonzero(dones):
+            after[i] = infos[i]["terminal_observation"]
+        for info, reward in zip(infos, rewards, strict=True):
+            info["env_reward"] = float(reward)
+        shaped = np.asarray(rewards, dtype=np.float64) + tracking_reward(after, self.TERMS)
+        return obs, shaped.astype(np.float32), dones, infos
+
+
 #: Per-env wrapper (class name) -> its batched version (``None``: nothing to do on the vector env,
 #: whose infos carry ``episode_metrics`` already).
 VEC_EQUIVALENTS: dict[str, type[VecEnvWrapper] | None] = {
     "IncrementalAction": VecIncrementalAction,
     "TrainingReward": VecTrainingReward,
     "TrainingRewardWide": VecTrainingRewardWide,
+    "WideSpeedReward": VecWideSpeedReward,
     "EpisodeMetricsInfo": None,
 }

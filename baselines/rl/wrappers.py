@@ -23,6 +23,7 @@ __all__ = [
     "IncrementalAction",
     "TrainingReward",
     "TrainingRewardWide",
+    "WideSpeedReward",
     "episode_metric_means",
     "incremental_to_env_action",
     "tracking_reward",
@@ -89,6 +90,32 @@ class TrainingRewardWide(TrainingReward):
         (IV, 0.15, 10.0),
         (IV, 0.15, 100.0),
     )
+
+
+class WideSpeedReward(gym.Wrapper):
+    """The env's own reward plus a wide speed term, for the tasks that hold Mach high or change it:
+
+        r = r_env + 0.2 exp(-|e_V| / 300 ft/s).
+
+    The env's speed term ``0.2 exp(-|e_V| / 20 ft/s)`` is flat beyond about 100 ft/s of error: an
+    agent that has let Mach go sees no gradient back. On Challenge task 2 (Mach 1.4 at 40,000 ft)
+    PPO on the env's reward alone settles 0.35 Mach below the reference while tracking altitude
+    to 80 ft; the wide term keeps a slope out to about 1,000 ft/s. ``info["env_reward"]`` keeps the
+    env's reward.
+    """
+
+    TERMS: tuple[tuple[int, float, float], ...] = ((IV, 0.2, 300.0),)
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        info["env_reward"] = reward
+        return (
+            obs,
+            float(reward) + float(tracking_reward(obs, self.TERMS)),
+            terminated,
+            truncated,
+            info,
+        )
 
 
 def tracking_reward(

@@ -14,7 +14,7 @@ import os
 import sys
 from pathlib import Path
 
-from benchmarks import airframe_report, climb_thrust, oracle_bounds, ray_scaling
+from benchmarks import airframe_report, climb_thrust, learning_curves, oracle_bounds, ray_scaling
 from benchmarks.cli._output import refuse_package_path
 from benchmarks.reproduction import lu3_diagnosis
 from lucontrol_env.io import atomic_write_text
@@ -91,6 +91,25 @@ def _ray_scaling(args: argparse.Namespace) -> int:
     return 0
 
 
+def _learning_curves(args: argparse.Namespace) -> int:
+    out = Path(args.out)
+    refuse_package_path(str(out), "--out")
+    tasks = learning_curves.summarise(args.runs)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "learning_curves.json", json.dumps(tasks, indent=1) + "\n")
+    learning_curves.plot_curves(tasks, out / "learning_curves.png")
+    for env_id, t in tasks.items():
+        c = t["curve"]
+        bound = t["oracle"]["E_max_ft"] if t["oracle"] else float("nan")
+        print(
+            f"{env_id}: {t['n_runs']} seeds, final evaluation E_max IQM {c['iqm'][-1]:,.1f} ft "
+            f"[{c['low'][-1]:,.1f}, {c['high'][-1]:,.1f}] at {c['timesteps'][-1]:,.0f} steps "
+            f"(oracle {bound:,.1f} ft)"
+        )
+    sys.stderr.write(f"wrote {out / 'learning_curves.json'}, {out / 'learning_curves.png'}\n")
+    return 0
+
+
 def _first_line(doc: str | None) -> str:
     return (doc or "").strip().splitlines()[0]
 
@@ -150,6 +169,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--out", default="docs", help="folder of the Markdown, JSON and figure")
     r.add_argument("--no-nmpc", action="store_true", help="skip the NMPC flights (slow)")
     r.set_defaults(func=_lu3_diagnosis)
+
+    r = reports.add_parser(
+        "learning-curves", help=_first_line(learning_curves.__doc__),
+        description=learning_curves.__doc__,
+    )  # fmt: skip
+    r.add_argument("runs", nargs="+", help="run folders of lucontrol train (grouped by env id)")
+    r.add_argument("--out", required=True, help="folder of learning_curves.json and .png")
+    r.set_defaults(func=_learning_curves)
 
     r = reports.add_parser(
         "ray-scaling", help=_first_line(ray_scaling.__doc__), description=ray_scaling.__doc__

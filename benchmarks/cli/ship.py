@@ -5,10 +5,18 @@ from __future__ import annotations
 import argparse
 import json
 
-from benchmarks.ship import reevaluate_shipped, ship_run
+from benchmarks.ship import reevaluate_shipped, ship_family, ship_run
 
 
 def _ship(args: argparse.Namespace) -> int:
+    if args.family:
+        if args.run_dir is not None or args.reevaluate:
+            raise ValueError("give --family NAME MEMBER ... alone")
+        if len(args.family) < 2:
+            raise ValueError("--family needs NAME and at least one MEMBER (shipped agents)")
+        path = ship_family(args.family[0], args.family[1:], args.group)
+        print(path.read_text())
+        return 0
     if args.reevaluate:
         if args.run_dir is not None:
             raise ValueError("give either RUN_DIR NAME (ship a run) or --reevaluate NAME, not both")
@@ -40,6 +48,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="NAME",
         default=None,
         help="fly shipped agents again on their evaluation and rewrite only its numbers",
+    )
+    p.add_argument(
+        "--family",
+        nargs="+",
+        metavar="NAME",
+        default=None,
+        help="NAME MEMBER ...: one entry flying each task with its own shipped agent",
     )
     p.add_argument("--alias", action="append", default=[], help="another name of the agent")
     p.add_argument("--group", default=None, help="its seed group (e.g. ppo-climb)")

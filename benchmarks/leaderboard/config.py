@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from baselines.pretrained import pretrained_names
+from baselines.pretrained import entry_names
 from lucontrol_env.tasks.point_to_point_suite import point_to_point_cases
 from lucontrol_env.tasks.suites import monte_carlo, suite
 
@@ -65,8 +65,9 @@ class LeaderboardConfig:
 
 
 def default_entries() -> list[str]:
-    """The scripted controllers and every shipped pretrained agent (not the aliases)."""
-    return list(SCRIPTED_ENTRIES) + pretrained_names()
+    """The scripted controllers and every shipped pretrained agent (not the aliases; a family of
+    one agent per task as one entry, not its members)."""
+    return list(SCRIPTED_ENTRIES) + entry_names()
 
 
 def suite_cases(cfg: LeaderboardConfig) -> dict[str, list[Any]]:

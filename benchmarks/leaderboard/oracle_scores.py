@@ -30,7 +30,7 @@ ORACLE_SUITES = ("challenge", "point_to_point")
 MIN_DIVISOR_FT = 0.1
 
 
-def _bounds_by_name() -> tuple[dict[str, dict[str, Any]], str | None]:
+def bounds_by_name() -> tuple[dict[str, dict[str, Any]], str | None]:
     try:
         doc = load_bounds()
     except ValueError as exc:
@@ -49,7 +49,7 @@ def oracle_summary(result: dict[str, Any]) -> dict[str, Any]:
     suites = [s for s in result["config"]["suites"] if s in ORACLE_SUITES]
     if not suites:
         return {"status": "n/a", "reason": "no suite with oracle bounds was flown"}
-    bounds, why = _bounds_by_name()
+    bounds, why = bounds_by_name()
     if why:
         return {"status": "n/a", "reason": why}
     out: dict[str, Any] = {"status": "ok", "kind": "bound, not ranked", "suites": {}}

@@ -11,6 +11,7 @@ import numpy as np
 
 from benchmarks.leaderboard.config import SUITE_TITLES
 from benchmarks.leaderboard.oracle_scores import oracle_lines
+from benchmarks.leaderboard.overall_score import score_lines
 from benchmarks.leaderboard.seed_stats import performance_profile_figure, seed_statistics
 from lucontrol_env.io import atomic_write_bytes, atomic_write_text, to_jsonable
 
@@ -65,8 +66,8 @@ def markdown(result: dict[str, Any]) -> str:
         "mean E_bar); Monte-Carlo cells are E_bar mean / 95th percentile / worst / crash rate. "
         "Within each suite an entry with fewer crashed or departed flights ranks above one with "
         "more, whatever the errors (a failed flight ranks below every finished one), then lower "
-        "mean E_bar; the overall rank orders entries by their mean per-suite rank (n/a counts as "
-        "last), then by their failed flights.",
+        "mean E_bar; the overall rank is by the overall score (next section: errors as ratios "
+        "to the oracle's, Mach counted, failures counted).",
         "",
         "| rank | entry | kind | dt, s | " + " | ".join(SUITE_TITLES[s] for s in suites) + " |",
         "|---" * (4 + len(suites)) + "|",
@@ -86,6 +87,7 @@ def markdown(result: dict[str, Any]) -> str:
     if notes:
         lines += ["", "n/a (the entry cannot fly the suite):", ""]
         lines += [f"[^{k}]: {n[2:]}" for k, n in enumerate(notes, 1)]
+    lines += score_lines(result, SUITE_TITLES)
     lines += _headline_lines(result) + _iqm_lines(result) + _seed_lines(result)
     lines += oracle_lines(result)
     lines += _compute_lines(result)

@@ -40,11 +40,13 @@ from benchmarks.leaderboard.config import (
     suite_cases,
 )
 from benchmarks.leaderboard.flights import FlightResult, fly_task, worker_init
-from benchmarks.leaderboard.oracle_scores import oracle_summary
+from benchmarks.leaderboard.oracle_scores import ORACLE_SUITES, bounds_by_name, oracle_summary
+from benchmarks.leaderboard.overall_score import overall_order, overall_scores
 from benchmarks.leaderboard.scoring import (
     compute_times,
     entry_info,
     headline,
+    mean_suite_ranks,
     rank,
     seed_groups,
     summarise_suite,
@@ -139,6 +141,12 @@ def assemble(
         "model": model_stamp(),
     }
     result["ranking"] = rank(entries, cfg.suites)
+    bounds, _ = bounds_by_name()
+    if bounds:
+        result["overall_score"] = overall_scores(result, bounds, ORACLE_SUITES)
+        result["ranking"]["overall"] = overall_order(
+            result["overall_score"], mean_suite_ranks(result["ranking"], entries, cfg.suites)
+        )
     result["headline"] = headline(result)
     result["seed_groups"] = seed_groups(result)
     result["oracle"] = oracle_summary(result)

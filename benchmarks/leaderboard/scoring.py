@@ -67,22 +67,34 @@ def rank(entries: list[dict[str, Any]], suites: tuple[str, ...]) -> dict[str, li
     by their mean per-suite rank (a suite it cannot fly counts as one place below the last), then
     by their total failed flights."""
     ranking: dict[str, list[str]] = {}
-    position: dict[str, dict[str, int]] = {e["name"]: {} for e in entries}
     for suite_name in suites:
         ok = [e for e in entries if e["suites"][suite_name]["status"] == "ok"]
         ordered = sorted(ok, key=lambda e: (_suite_key(e["suites"][suite_name]), e["name"]))
         ranking[suite_name] = [e["name"] for e in ordered]
-        for i, e in enumerate(ordered):
-            position[e["name"]][suite_name] = i + 1
+
+    mean_rank = mean_suite_ranks(ranking, entries, suites)
 
     def overall(e: dict[str, Any]) -> tuple[float, int, str]:
         s = e["suites"]
         failed = sum(s[k]["n_failed"] for k in suites if s[k]["status"] == "ok")
-        ranks = [position[e["name"]].get(k, len(ranking[k]) + 1) for k in suites]
-        return (float(np.mean(ranks)) if ranks else math.inf, failed, e["name"])
+        return (mean_rank[e["name"]], failed, e["name"])
 
     ranking["overall"] = [e["name"] for e in sorted(entries, key=overall)]
     return ranking
+
+
+def mean_suite_ranks(
+    ranking: dict[str, list[str]], entries: list[dict[str, Any]], suites: tuple[str, ...]
+) -> dict[str, float]:
+    """Each entry's mean rank over ``suites`` (a suite it cannot fly counts one below the last)."""
+    out: dict[str, float] = {}
+    for e in entries:
+        ranks = [
+            ranking[k].index(e["name"]) + 1 if e["name"] in ranking[k] else len(ranking[k]) + 1
+            for k in suites
+        ]
+        out[e["name"]] = float(np.mean(ranks)) if ranks else math.inf
+    return out
 
 
 def headline(result: dict[str, Any]) -> dict[str, Any]:
@@ -176,7 +188,7 @@ def entry_info(spec: str) -> dict[str, Any]:
     meta = _agent_metadata(spec)
     if pretrained_info(spec) is not None and meta is not None:
         info.update(kind="learned", group=meta.get("group"), algo=meta.get("algo"))
-        info["trained_on"] = meta.get("env_id")
+        info["trained_on"] = meta.get("env_ids") or meta.get("env_id")
     elif spec.endswith(".zip"):
         info["kind"] = "learned"
     elif spec in POLICIES:
