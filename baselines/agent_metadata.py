@@ -1,6 +1,6 @@
 """The metadata an SB3 agent flies by, checked when it is loaded.
 
-``NAME.json`` beside ``NAME.zip`` (``model.json`` as :mod:`baselines.rl.train` writes it) says how
+``NAME.json`` beside ``NAME.zip`` (``model.json`` as ``baselines.rl.train`` writes it) says how
 the agent acts: the control interval it was trained at (``control_dt_s``) and the map from the
 network's output to the env's action (``action_transform``). Without them an agent flies at the
 env's 0.02 s with absolute actions, which for an agent trained at 0.1 s on incremental actions is
@@ -8,7 +8,7 @@ another controller; so both keys are required and every key read is checked (typ
 env ids), each refusal one line naming the value and what is allowed.
 
 The model stamp (``tables_sha256``, ``lucontrol_version``) is not a refusal: an agent from other
-tables still flies, with :func:`lucontrol_env.model.provenance.warn_if_other_model`'s one-line
+tables still flies, with ``lucontrol_env.model.provenance.warn_if_other_model``'s one-line
 warning naming both.
 """
 

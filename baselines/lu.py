@@ -7,7 +7,7 @@ The paper's controllers (Secs. II and IV) minimise the tracking error predicted 
 * **II** (``lu2``): the same law, ``Delta`` chosen at every control step in ``[0.1, 30] s`` as the
   global minimiser of ``J_k`` (Eq. 6) with the saturated Eq. 9 control (log grid, then Brent's
   bounded method), ties of a flat ``J_k`` going to the ``Delta`` nearest 1 s (see
-  :mod:`baselines.lu_law`); optional first-order smoothing of ``Delta``; the ``Delta`` used is
+  ``baselines.lu_law``); optional first-order smoothing of ``Delta``; the ``Delta`` used is
   exposed as ``policy.last_extras["delta_s"]``;
 * **III** (``lu3``): Eq. 25 with Eqs. 26-31 (derivative feedback), ``Delta = 1.0 s``;
 * **III-QP** (``lu3-qp``, beyond the paper): the exact minimiser of III's quadratic J over the
@@ -15,8 +15,8 @@ The paper's controllers (Secs. II and IV) minimise the tracking error predicted 
 
 Partition (Eq. 22): ``x1 = (theta, h, d)``, ``x2 = (V, alpha, q)``, ``u = (delta_H, delta_T)``. How
 B(x) and the control-affine form are obtained from the piecewise-multilinear tables is documented
-in :mod:`baselines.lu_model`; the quadratic, its regularisation and the saturation in
-:mod:`baselines.lu_law`. The controllers use the *nominal* model only (the shipped tables, no
+in ``baselines.lu_model``; the quadratic, its regularisation and the saturation in
+``baselines.lu_law``. The controllers use the *nominal* model only (the shipped tables, no
 wind, aerodynamic scale 1) and read nothing but the observation: state, reference and its
 derivatives, mask, previous action (= the control now applied) and time.
 
@@ -295,7 +295,7 @@ def make_controller(name: str, env_id: str | None = None, env: Any = None, **kwa
         name: ``lu1``, ``lu2``, ``lu3`` or ``lu3-qp``.
         env_id: The env it will fly (chooses the controlled variables).
         env: The env instance, if any (its nominal tables are used).
-        **kwargs: Overrides of :class:`LuController`'s arguments.
+        **kwargs: Overrides of ``LuController``'s arguments.
     """
     if name not in CONTROLLERS:
         raise ValueError(f"unknown Lu controller {name!r}; allowed: {sorted(CONTROLLERS)}")

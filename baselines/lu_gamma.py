@@ -77,7 +77,7 @@ class LuGammaPolicy(BasePolicy):
 
     Args:
         altitude_time_s: ``T_h``, s.
-        **kwargs: Arguments of :class:`baselines.lu.LuControllerIII` (``delta_s`` etc.); the
+        **kwargs: Arguments of ``baselines.lu.LuControllerIII`` (``delta_s`` etc.); the
             controlled variables are ``theta`` and ``V``.
     """
 

@@ -1,7 +1,7 @@
 """Lu's control laws I, II, III and the box-QP variant, as compiled kernels over a batch.
 
 Both performance indices of the paper are sums of weighted squares of residuals that are affine in
-the control increment ``du = u - u_prev`` (see :mod:`baselines.lu_model` for the model terms):
+the control increment ``du = u - u_prev`` (see ``baselines.lu_model`` for the model terms):
 
     J(du) = 1/2 sum_i Q_i (R_i + M_i du)^2 ,     i = 1..9 (three blocks of three rows).
 
@@ -239,7 +239,7 @@ def _brent_bounded(
     w: np.ndarray, weights: np.ndarray, lower: np.ndarray, upper: np.ndarray, saturation: int,
     reg_rel: float, tie_weight: float, a: float, b: float, xatol: float,
 ) -> tuple[float, float]:  # fmt: skip
-    """Brent's bounded minimisation of :func:`tie_broken_cost` on ``[a, b]`` (the algorithm of
+    """Brent's bounded minimisation of ``tie_broken_cost`` on ``[a, b]`` (the algorithm of
     ``scipy.optimize.fminbound``). Returns ``(D, cost)``."""
     lo, hi = a, b
     fulc = lo + _GOLDEN * (hi - lo)
@@ -307,7 +307,7 @@ def optimal_delta(
     w: np.ndarray, weights: np.ndarray, lower: np.ndarray, upper: np.ndarray, saturation: int,
     reg_rel: float, a: float, b: float, xatol: float, tie_weight: float,
 ) -> tuple[float, float]:  # fmt: skip
-    """Controller II's horizon: the global minimiser of :func:`tie_broken_cost` on ``[a, b]``.
+    """Controller II's horizon: the global minimiser of ``tie_broken_cost`` on ``[a, b]``.
 
     The cost is first sampled at ``DELTA_GRID_POINTS`` log-spaced horizons (and at 1 s); Brent's
     bounded method then refines the best sample within its two neighbours. Returns ``(D, J_k(D))``
@@ -378,7 +378,7 @@ def control_one_searched(
     weights: np.ndarray, w: np.ndarray, delta_filter: np.ndarray, time_prev: np.ndarray,
     start: bool, i: int, out_action: np.ndarray, out_delta: np.ndarray,
 ) -> None:  # fmt: skip
-    """Controller II: as :func:`control_one` at the horizon :func:`optimal_delta` finds (filtered
+    """Controller II: as ``control_one`` at the horizon ``optimal_delta`` finds (filtered
     with time constant ``params[P_TAU]`` over the row's ``delta_filter``, ``time_prev``)."""
     ok = prepare_terms(m, obs, lower, upper, w)
     delta = params[P_DELTA]
@@ -424,7 +424,7 @@ def _searched_range(m, obs, lower, upper, params, weights, delta_filter, time_pr
 @njit(cache=True)
 def control_batch_serial(m, obs, lower, upper, params, weights, delta_filter, time_prev, starts,
                          out_action, out_delta):  # fmt: skip
-    """Controls of a batch ``obs`` (N, 40) in one thread; see :func:`control_one`."""
+    """Controls of a batch ``obs`` (N, 40) in one thread; see ``control_one``."""
     _fixed_range(m, obs, lower, upper, params, weights, delta_filter, time_prev, starts, 0,
                  obs.shape[0], out_action, out_delta)  # fmt: skip
 
@@ -443,7 +443,7 @@ def control_batch_parallel(m, obs, lower, upper, params, weights, delta_filter, 
 @njit(cache=True)
 def control_batch_serial_searched(m, obs, lower, upper, params, weights, delta_filter, time_prev,
                                   starts, out_action, out_delta):  # fmt: skip
-    """:func:`control_batch_serial` for controller II (:func:`control_one_searched`)."""
+    """``control_batch_serial`` for controller II (``control_one_searched``)."""
     _searched_range(m, obs, lower, upper, params, weights, delta_filter, time_prev, starts, 0,
                     obs.shape[0], out_action, out_delta)  # fmt: skip
 
@@ -451,7 +451,7 @@ def control_batch_serial_searched(m, obs, lower, upper, params, weights, delta_f
 @njit(cache=True, parallel=True)
 def control_batch_parallel_searched(m, obs, lower, upper, params, weights, delta_filter,
                                     time_prev, starts, out_action, out_delta):  # fmt: skip
-    """:func:`control_batch_parallel` for controller II (:func:`control_one_searched`)."""
+    """``control_batch_parallel`` for controller II (``control_one_searched``)."""
     n = obs.shape[0]
     n_chunks = min(n, 256)
     for c in prange(n_chunks):

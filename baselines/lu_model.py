@@ -30,8 +30,8 @@ control ``u_prev`` (the previous action, which is the control now applied):
     dq_dot/d delta_T     =  0
 
 (chain rule through L = qbar S CL, D = qbar S CD, M_y = qbar S c (Cm + ...), and Eqs. 15, 16, 18),
-with the slopes of :func:`lucontrol_env.model.airframe.aero_stabilator_slopes` and
-:func:`lucontrol_env.model.airframe.thrust_throttle_slope`. Then
+with the slopes of ``lucontrol_env.model.airframe.aero_stabilator_slopes`` and
+``lucontrol_env.model.airframe.thrust_throttle_slope``. Then
 
     f2(x, u) ~ f2(x, u_prev) + B (u - u_prev),
 
@@ -88,7 +88,7 @@ _MIN_SPEED_FPS = 1.0
 
 
 def new_work() -> np.ndarray:
-    """A work array for :func:`prepare_terms` (Python callers; compiled code allocates its own)."""
+    """A work array for ``prepare_terms`` (Python callers; compiled code allocates its own)."""
     return np.zeros((N_WORK_ROWS, 9))
 
 
@@ -130,7 +130,7 @@ def prepare_terms(
 
     Args:
         m: Nominal model arrays.
-        obs: One observation (40,), the layout of :mod:`lucontrol_env.sim.observation`.
+        obs: One observation (40,), the layout of ``lucontrol_env.sim.observation``.
         lower: Lower control limits ``(stabilator_rad, throttle_deg)``, ``ActionMap.lower``.
         upper: Upper control limits, ``ActionMap.upper``.
         w: Work array ``(N_WORK_ROWS, 9)``.

@@ -19,7 +19,7 @@ reference does not follow the altitude reference), ``s_du = (2 deg, 20 deg)`` pe
 
 Solver: a real-time-iteration scheme. The previous plan, shifted by one control interval, is the
 linearisation point (warm start); the prediction and its Jacobians ``A_k, B_k``
-(:mod:`lucontrol_env.sim.linearise`, central differences) are condensed into a bounded linear
+(``lucontrol_env.sim.linearise``, central differences) are condensed into a bounded linear
 least-squares problem in the control increments, solved exactly by ``scipy.optimize.lsq_linear``
 (bounded-variable least squares), with a small Levenberg-Marquardt damping. ``sqp_iterations``
 such Gauss-Newton steps are taken per control step (default 1). The compute time of each step is

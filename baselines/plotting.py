@@ -16,7 +16,7 @@ from lucontrol_env.model.state import IH
 _DEG = 180.0 / np.pi
 
 
-#: The former private name of :func:`lucontrol_env.figures.pyplot`, still imported by callers.
+#: The former private name of ``lucontrol_env.figures.pyplot``, still imported by callers.
 _pyplot = pyplot
 
 

@@ -2,7 +2,7 @@
 
 A policy takes one observation ``(OBS_DIM,)`` or a batch ``(N, OBS_DIM)`` and returns the action
 ``(2,)`` or ``(N, 2)`` in [-1, 1]^2 (float32), as SB3's ``BasePolicy.predict`` does. Subclasses
-implement :meth:`BasePolicy._predict_batch` on the batch; the base validates the observation,
+implement ``BasePolicy._predict_batch`` on the batch; the base validates the observation,
 batches it, reads ``episode_start`` and unbatches the result. ``state`` is passed through (the
 scripted policies keep what they remember on the instance, per batch row).
 """
@@ -29,13 +29,13 @@ class BasePolicy:
     """A policy with SB3's ``predict(observation, state, episode_start, deterministic)``.
 
     Attributes:
-        observation_dtype: The dtype the batch is handed to :meth:`_predict_batch` in.
+        observation_dtype: The dtype the batch is handed to ``_predict_batch`` in.
         control_dt_s: The control interval the policy flies at, or ``None`` for the env's.
     """
 
     observation_dtype: ClassVar[type] = np.float64
     #: The control interval (s) the policy is meant to fly at; ``None``: the env's (the default,
-    #: :data:`lucontrol_env.envs.config.DEFAULT_CONTROL_DT_S` unless the env says otherwise).
+    #: ``lucontrol_env.envs.config.DEFAULT_CONTROL_DT_S`` unless the env says otherwise).
     control_dt_s: float | None = None
 
     def predict(
@@ -66,14 +66,14 @@ class BasePolicy:
 
     def compile_kernels(self) -> None:
         """Compile the policy's compiled code now, without flying or changing its state, so that a
-        caller can overlap it with other work (:mod:`lucontrol_env.envs.compile_ahead`); a policy
+        caller can overlap it with other work (``lucontrol_env.envs.compile_ahead``); a policy
         without compiled code does nothing."""
 
     def _predict_batch(self, obs: np.ndarray, episode_start: np.ndarray) -> np.ndarray:
         """Actions ``(N, 2)`` of the observations ``obs`` ``(N, OBS_DIM)``.
 
         Args:
-            obs: The batch, of :attr:`observation_dtype`.
+            obs: The batch, of ``observation_dtype``.
             episode_start: Bool ``(N,)``: which rows begin a new episode.
         """
         raise NotImplementedError

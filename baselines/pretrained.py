@@ -1,4 +1,4 @@
-"""The shipped pretrained agents (registered in :data:`baselines.registry.POLICIES`).
+"""The shipped pretrained agents (registered in ``baselines.registry.POLICIES``).
 
 Every ``baselines/pretrained/<name>.zip`` with a metadata file ``<name>.json`` (and, if it was
 trained with VecNormalize, ``<name>_vecnormalize.pkl``) registers ``<name>``; the metadata's
@@ -10,7 +10,7 @@ trained with VecNormalize, ``<name>_vecnormalize.pkl``) registers ``<name>``; th
     policy = make_policy("ppo-climb", "LuClimb-v0")
     env = gym.make("LuClimb-v0", control_dt_s=policy.control_dt_s)
 
-The same files load the Stable-Baselines3 way: the metadata's ``sb3_env`` (:func:`sb3_env`) is the
+The same files load the Stable-Baselines3 way: the metadata's ``sb3_env`` (``sb3_env``) is the
 registered id and keyword arguments of the agent's own env (the ``Lu...Incremental-v0`` variant
 with the agent's gain for agents trained on incremental actions, and its control interval)::
 
@@ -104,7 +104,7 @@ def pretrained_info(name: str) -> dict[str, Any] | None:
 
 
 def load_pretrained(name: str) -> SB3Policy:
-    """Load a shipped agent as an :class:`baselines.sb3_loading.SB3Policy`.
+    """Load a shipped agent as an ``baselines.sb3_loading.SB3Policy``.
 
     Raises:
         ValueError: If ``name`` is not a shipped agent.

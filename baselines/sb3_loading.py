@@ -1,18 +1,18 @@
 """Load a saved Stable-Baselines3 model as a policy that flies on raw LuControl observations.
 
-A model ``NAME.zip`` has beside it ``NAME.json`` (the metadata :mod:`baselines.rl.train` writes:
+A model ``NAME.zip`` has beside it ``NAME.json`` (the metadata ``baselines.rl.train`` writes:
 algorithm, control interval, action map, env kwargs, ...; required and checked, see
-:mod:`baselines.agent_metadata`) and, if it was trained with VecNormalize,
-``NAME_vecnormalize.pkl`` (its statistics). :func:`load_sb3_policy` checks the file, the library
+``baselines.agent_metadata``) and, if it was trained with VecNormalize,
+``NAME_vecnormalize.pkl`` (its statistics). ``load_sb3_policy`` checks the file, the library
 version, the spaces, the metadata and the statistics (refusing each in one line), warns when the
-metadata names other airframe tables, and returns an :class:`SB3Policy` whose ``predict``
+metadata names other airframe tables, and returns an ``SB3Policy`` whose ``predict``
 standardises the observation with the shipped statistics,
 
     o_n = clip((o - mean) / sqrt(var + eps), -clip_obs, clip_obs),
 
 before the network sees it, so callers pass the env's observation unchanged. If the metadata
 records ``action_transform: {"kind": "incremental", "gain": g}`` (the model was trained behind
-:class:`baselines.rl.wrappers.IncrementalAction`), the network's output is mapped back to the env's
+``baselines.rl.wrappers.IncrementalAction``), the network's output is mapped back to the env's
 action, ``a_env = clip(a_prev + g * a, -1, 1)`` with ``a_prev`` read from the observation.
 """
 
@@ -211,7 +211,7 @@ def _load_normalization(path: Path, expect: bool) -> ObsNormalization | None:
 
 def read_metadata(path: Path) -> dict[str, Any] | None:
     """The checked metadata ``<stem>.json`` beside the model ``path``
-    (:func:`baselines.agent_metadata.check_agent_metadata`), ``None`` if there is none.
+    (``baselines.agent_metadata.check_agent_metadata``), ``None`` if there is none.
 
     Raises:
         ValueError: it is not JSON, or a value in it is not allowed.
@@ -246,7 +246,7 @@ def _no_metadata(path: Path) -> FileNotFoundError:
 def load_sb3_policy(
     path: str | Path, device: str = "cpu", metadata: dict[str, Any] | None = None
 ) -> SB3Policy:
-    """Load ``path`` (an SB3 ``.zip``) as an :class:`SB3Policy`.
+    """Load ``path`` (an SB3 ``.zip``) as an ``SB3Policy``.
 
     Args:
         path: The model file.
@@ -255,7 +255,7 @@ def load_sb3_policy(
             that has no ``<stem>.json`` beside it; by default that file is read.
 
     An agent whose metadata names other airframe tables (or another lucontrol version) flies
-    with an :class:`lucontrol_env.model.provenance.OtherModelWarning` naming both.
+    with an ``lucontrol_env.model.provenance.OtherModelWarning`` naming both.
 
     Raises:
         FileNotFoundError: If the file, its metadata, or the statistics its metadata requires

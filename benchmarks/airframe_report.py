@@ -5,13 +5,13 @@ written as JSON (``--out``):
 
 * thrust: our maximum and military thrust over their sea-level-static values beside the
   F100-PW-200 deck's (``lucontrol_env/data/f100_thrust_deck.json``) at every deck grid point;
-* short period of the bare airframe (:func:`lucontrol_env.model.trim.short_period`) in level trim at the
+* short period of the bare airframe (``lucontrol_env.model.trim.short_period``) in level trim at the
   Challenge points and along the minimum-time climb, with the control anticipation parameter
   ``CAP = omega_n^2 / (n / alpha)``, ``n / alpha = qbar S CL_alpha / W``, beside the MIL-F-8785C
   Level 1 bands (Category A: 0.35 <= zeta <= 1.30, 0.28 <= CAP <= 3.6; Category B:
   0.30 <= zeta <= 2.0, 0.085 <= CAP <= 3.6), reported, not required;
 * sea-level specific excess power at Mach 0.9, 1 g, 45,000 lb, full afterburner
-  (:func:`lucontrol_env.model.energy_state.specific_excess_power_fps`).
+  (``lucontrol_env.model.energy_state.specific_excess_power_fps``).
 """
 
 from __future__ import annotations

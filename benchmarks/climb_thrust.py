@@ -5,7 +5,7 @@ afterburner): a static thrust-to-weight ratio of 1.51, the same as the F-15 "Str
 aircraft (about 31,000 lb with two 23,800-lbf F100-PW-100s), which reached 15,000 m in 77 s from
 brake release. This study rebuilds the tables with only the sea-level-static thrust changed
 (every other design number, and the Mattingly lapse shape, as shipped), solves the same minimum-
-time climb (:func:`lucontrol_env.trajopt.climb.solve_min_time_climb`, same options) on each, and
+time climb (``lucontrol_env.trajopt.climb.solve_min_time_climb``, same options) on each, and
 reports the time to 50,000 ft, so the climb time can be read against thrust-to-weight::
 
     lucontrol report climb-thrust [--out FILE.json] [--thrust-lbf 68000 58200 47600]

@@ -1,24 +1,24 @@
 """The Monte-Carlo study and the leaderboard on a Ray cluster (extra ``[distributed]``).
 
 Without an address an embedded Ray instance is started on this machine (and stopped at the end;
-on Linux a :mod:`benchmarks.ray_watchdog` ends its processes if the driver is killed);
+on Linux a ``benchmarks.ray_watchdog`` ends its processes if the driver is killed);
 with one (``ray start --head`` prints it, e.g. ``10.0.0.1:6379``) the driver joins that cluster.
 Every node needs this package installed the same way (same version, same tables).
 
 Monte-Carlo: the N flights are cut into shards of consecutive flights ``[a, a + m)``; each shard
 is one Ray task that flies its flights at once in one batched vector env, reset with those
-flights' own seeds (:func:`lucontrol_env.tasks.scenarios.study_flight_seeds` of the study seed,
+flights' own seeds (``lucontrol_env.tasks.scenarios.study_flight_seeds`` of the study seed,
 flights ``a .. a + m - 1``), so flight a + i of a shard is flight a + i of the local run, bit for
 bit; the driver
 concatenates the shards in flight order and computes the statistics with the local study's own
-:func:`benchmarks.monte_carlo.flight_statistics`, so they equal the local ones for any number of
+``benchmarks.monte_carlo.flight_statistics``, so they equal the local ones for any number of
 workers and shards. A task whose worker process or node dies is re-run by Ray (``max_retries``);
 the driver takes every result as soon as its task finishes, so a finished shard is never flown
 again.
 
 Leaderboard: one task per (entry, suite), flying that pair's chunks exactly as a local worker
-does (:func:`benchmarks.leaderboard.flights.fly_task`); the outputs go through the same
-:func:`benchmarks.leaderboard.runner.assemble`, so the numbers equal the local ones.
+does (``benchmarks.leaderboard.flights.fly_task``); the outputs go through the same
+``benchmarks.leaderboard.runner.assemble``, so the numbers equal the local ones.
 """
 
 from __future__ import annotations
@@ -113,7 +113,7 @@ def ray_session(address: str | None = None, num_cpus: int | None = None) -> Iter
 
 
 def _start_watchdog(session_dir: str) -> subprocess.Popen[bytes] | None:
-    """The :mod:`benchmarks.ray_watchdog` of the embedded instance whose session directory is
+    """The ``benchmarks.ray_watchdog`` of the embedded instance whose session directory is
     ``session_dir`` (Linux only: ``None`` elsewhere); its stdin is a pipe only this process
     writes to."""
     if not sys.platform.startswith("linux"):
@@ -167,7 +167,7 @@ def shard_bounds(n: int, shard_size: int) -> list[tuple[int, int]]:
 
 
 def default_shard_size(n: int, cpus: int) -> int:
-    """``ceil(n / (SHARDS_PER_CPU * cpus))`` flights, at most :data:`MAX_SHARD_FLIGHTS`."""
+    """``ceil(n / (SHARDS_PER_CPU * cpus))`` flights, at most ``MAX_SHARD_FLIGHTS``."""
     return max(1, min(MAX_SHARD_FLIGHTS, math.ceil(n / (SHARDS_PER_CPU * max(1, cpus)))))
 
 
@@ -236,7 +236,7 @@ def ray_monte_carlo(
     max_retries: int = MAX_RETRIES,
     attempt_log: str | None = None,
 ) -> dict[str, Any]:
-    """:func:`benchmarks.monte_carlo.batched_monte_carlo` on Ray: the same keys and the same
+    """``benchmarks.monte_carlo.batched_monte_carlo`` on Ray: the same keys and the same
     statistics (flight for flight), plus ``backend``, ``cluster_cpus``, ``shards``,
     ``shard_size``, ``nodes`` (distinct nodes that flew a shard) and ``shard_fly_s`` (sum of the
     shards' flying time; ``cluster_cpus * wall_time_s - shard_fly_s`` is what scheduling, start-up
@@ -244,7 +244,7 @@ def ray_monte_carlo(
 
     Args:
         address: A Ray cluster to join; ``None`` starts an embedded instance.
-        shard_size: Flights per task; default :func:`default_shard_size` of the cluster's CPUs.
+        shard_size: Flights per task; default ``default_shard_size`` of the cluster's CPUs.
         max_retries: Re-runs of a task whose worker died.
         attempt_log: If given, a file that gets one JSON line as each shard attempt starts and
             one as it finishes (``event``, ``shard``, ``pid``, ``node``): the audit of retries.
@@ -335,7 +335,7 @@ def _leaderboard_pair(chunks: list[tuple[int, tuple[str, str, str, list[Any]]]])
 
 
 def ray_leaderboard(cfg: Any, *, address: str | None = None, progress: bool = True) -> Any:
-    """:func:`benchmarks.leaderboard.runner.run_leaderboard` with one Ray task per (entry, suite).
+    """``benchmarks.leaderboard.runner.run_leaderboard`` with one Ray task per (entry, suite).
 
     Raises:
         ImportError: Ray is not installed.

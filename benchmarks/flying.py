@@ -1,6 +1,6 @@
 """Flying one policy on N aircraft of one env configuration at once, through the vector env.
 
-:func:`fly_batch` resets the N lanes of a :class:`~lucontrol_env.envs.vector_env.LuVectorEnv`
+``fly_batch`` resets the N lanes of a ``LuVectorEnv``
 with one seed and one set of reset options per flight, then steps them in lockstep with one
 batched SB3-style ``predict`` per step until every flight has ended, and returns each flight's
 metrics (the vector env's ``episode_summaries``, the single env's ``info["episode_metrics"]``).
@@ -31,7 +31,7 @@ class BatchRefused(Exception):
 
 @dataclass
 class Flights:
-    """What :func:`fly_batch` returns, in lane order.
+    """What ``fly_batch`` returns, in lane order.
 
     Attributes:
         metrics: Each flight's episode metrics (its first episode).

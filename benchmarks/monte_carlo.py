@@ -1,9 +1,9 @@
 """A batched Monte-Carlo robustness study: N climbs of one controller in one vector env.
 
-All N aircraft fly at once in :class:`~lucontrol_env.envs.vector_env.LuVectorEnv`
-(:func:`benchmarks.flying.fly_batch`), each from its own random
+All N aircraft fly at once in ``LuVectorEnv``
+(``benchmarks.flying.fly_batch``), each from its own random
 start drawn by the env's domain randomisation over the paper's ranges
-(:data:`lucontrol_env.tasks.scenarios.PAPER_RANDOMISATION`: V +-80 ft/s, alpha and theta +-5 deg,
+(``lucontrol_env.tasks.scenarios.PAPER_RANDOMISATION``: V +-80 ft/s, alpha and theta +-5 deg,
 q +-8 deg/s, h 0..1000 ft, the paper's wind with probability 1/2, aero scale 0.7-1.3), and the
 controller computes all N controls in one ``predict`` call per step. Each aircraft's first episode
 is kept (an aircraft that ends early is autoreset and flies on uncounted, so every step still
@@ -12,10 +12,10 @@ moves all N)::
     lucontrol montecarlo [--n 10000] [--policy lu3] [--seed 0] [--out DIR] [--json]
 
 The study seed gives every flight its own stream: flight i is reset with the seed of child i of
-``numpy.random.SeedSequence(seed)`` (:func:`lucontrol_env.tasks.scenarios.study_flight_seeds`),
+``numpy.random.SeedSequence(seed)`` (``lucontrol_env.tasks.scenarios.study_flight_seeds``),
 so studies with seeds k and k + 1 share no flight, and flight i is the same in a study of any
 size (a shard of flights ``[a, a + m)`` flies exactly those flights). The leaderboard's
-``monte_carlo`` suite is the same study's first flights (:func:`lucontrol_env.tasks.suites.monte_carlo`).
+``monte_carlo`` suite is the same study's first flights (``lucontrol_env.tasks.suites.monte_carlo``).
 
 Reported: wall time, flights and aircraft-steps per second, the E_bar distribution (mean, 95th
 percentile, worst over finished flights) and the failure rate (crash or envelope departure).
@@ -123,7 +123,7 @@ def flight_statistics(e_bar: np.ndarray, e_max: np.ndarray, failed: np.ndarray) 
 def plot_monte_carlo(result: dict[str, Any], path: str) -> None:
     """Histogram of the finished flights' E_bar (log bins), failures counted in the title.
 
-    Needs ``result`` from :func:`batched_monte_carlo` with ``per_flight=True``; written atomically.
+    Needs ``result`` from ``batched_monte_carlo`` with ``per_flight=True``; written atomically.
     """
     import io
 
@@ -157,7 +157,7 @@ def plot_monte_carlo(result: dict[str, Any], path: str) -> None:
 
 
 def summary_line(result: dict[str, Any]) -> str:
-    """One line of a :func:`batched_monte_carlo` result for people (n/a if every flight failed)."""
+    """One line of a ``batched_monte_carlo`` result for people (n/a if every flight failed)."""
 
     def ft(key: str) -> str:
         return "n/a" if result[key] is None else f"{result[key]:,.0f} ft"

@@ -3,7 +3,7 @@
     lucontrol report oracle-bounds (--out FILE | --update-shipped-bounds)
         [--n 24] [--seed 2026] [--intervals 200] [--coarse-intervals 40] [--only NAME ...]
 
-Every task is solved by :func:`benchmarks.oracle_runs.oracle_bound` (the same as
+Every task is solved by ``benchmarks.oracle_runs.oracle_bound`` (the same as
 ``lucontrol oracle``; each entry stores its own command line) and the file is rewritten, whole and
 atomically, after each task, so an interrupted run keeps every finished task (``complete`` says
 whether all are there) and a rerun skips those already computed on the same tables and settings.

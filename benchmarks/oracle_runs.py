@@ -57,7 +57,7 @@ def oracle_bound(
     log_to_stderr: bool = True,
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """Solve and replay the oracle of one task
-    (:func:`lucontrol_env.trajopt.oracle_replay.run_oracle`).
+    (``lucontrol_env.trajopt.oracle_replay.run_oracle``).
 
     Returns:
         ``(result, flight)``: the JSON-ready result with its ``command``, and the optimal and

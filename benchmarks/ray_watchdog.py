@@ -1,5 +1,5 @@
 """The watchdog of an embedded Ray instance: it outlives a killed driver by a moment and ends the
-Ray processes of the driver's session (Linux; started by :mod:`benchmarks.distributed`).
+Ray processes of the driver's session (Linux; started by ``benchmarks.distributed``).
 
 A driver killed with SIGKILL takes most of its embedded instance with it (Ray's GCS and raylet
 die with their parent), but Ray's two per-node agents (``ray::DashboardAgent``,
@@ -13,7 +13,7 @@ the instance is up, with a pipe on its stdin whose write end only the driver hol
   to every process that still holds a file of that session's directory open for writing (each
   Ray process of a session writes its logs there; the directory is new for every ``ray.init``, so another
   run's or another user's Ray is never touched), again until none is left (at most
-  :data:`KILL_FOR_S`).
+  ``KILL_FOR_S``).
 
 It needs nothing but the standard library (it runs as ``python -I -S`` on this file) and ignores
 the terminal's SIGINT and SIGHUP, which reach the driver's whole process group.
@@ -61,7 +61,7 @@ def _writes_under(pid: int, root: str) -> bool:
 
 
 def end_session(session_dir: str) -> int:
-    """SIGKILL the processes of the session until none is left or :data:`KILL_FOR_S` passed;
+    """SIGKILL the processes of the session until none is left or ``KILL_FOR_S`` passed;
     how many were killed."""
     deadline = time.monotonic() + KILL_FOR_S
     killed: set[int] = set()

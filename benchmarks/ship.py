@@ -6,8 +6,8 @@
 writes ``NAME.zip``, ``NAME_vecnormalize.pkl`` (if any) and ``NAME.json``: the run's ``model.json``
 (command, seed, timesteps, wall time, library versions, env kwargs, hyperparameters) plus
 ``name``, ``aliases``, ``group``, ``sb3_env`` (the id and kwargs of the agent's own env, see
-:func:`baselines.pretrained.sb3_env`) and ``eval``: the shipped files flown (through
-:func:`baselines.sb3_loading.load_sb3_policy`, as users will) on the nominal case of each env it was
+``baselines.pretrained.sb3_env``) and ``eval``: the shipped files flown (through
+``baselines.sb3_loading.load_sb3_policy``, as users will) on the nominal case of each env it was
 trained on and on ``n_mc`` seeded random combined perturbations of it, stamped with the package
 version and the tables' SHA-256. ``--reevaluate`` flies shipped agents again on their evaluation
 and rewrites only their ``eval``.

@@ -3,7 +3,7 @@
 * Single env: random-action steps per second (resets included) of a Lu env against Gymnasium's
   ``Pendulum-v1``, both through ``gym.make`` with the default wrappers, each timed over the same
   wall-clock budget after a warm-up, best of ``repeats``; the ratio is what carries across machines.
-* Batched: aircraft-steps per second of :class:`~lucontrol_env.envs.vector_env.LuVectorEnv` at N = 1, 8,
+* Batched: aircraft-steps per second of ``LuVectorEnv`` at N = 1, 8,
   64, 1,024 and 8,192 (random actions, autoreset included) with its memory per environment, beside
   Gymnasium's ``SyncVectorEnv`` of the same env at the same N. The rate of the fastest single
   step is given too: on a machine shared with other work it estimates the idle machine's rate.
@@ -314,7 +314,7 @@ def extended_benchmarks(seconds: float = 2.0, quick: bool = False) -> dict[str, 
     }
 
 
-#: The command whose first run (empty compile cache) :func:`cold_start_benchmark` times.
+#: The command whose first run (empty compile cache) ``cold_start_benchmark`` times.
 COLD_START_COMMAND = ("fly", "LuClimb-v0", "--policy", "lu3")
 
 
@@ -325,7 +325,7 @@ def cold_start_benchmark(timeout_s: float = 900.0, runs: int = 3) -> dict[str, A
 
     Each run is a fresh process with ``LUCONTROL_NUMBA_CACHE`` pointing at a new temporary
     directory; CPU time is the child's user + system time, its second compile process included
-    (:mod:`lucontrol_env.envs.compile_ahead`): what the compile costs, whatever else the machine
+    (``lucontrol_env.envs.compile_ahead``): what the compile costs, whatever else the machine
     runs.
     """
     import os
@@ -386,7 +386,7 @@ MONTE_CARLO_FLIGHTS = 10_000
 
 
 def monte_carlo_benchmark(env_id: str, n: int) -> dict[str, Any]:
-    """Wall time of ``n`` randomised Lu III flights, batched (:mod:`benchmarks.monte_carlo`)."""
+    """Wall time of ``n`` randomised Lu III flights, batched (``benchmarks.monte_carlo``)."""
     try:
         return batched_monte_carlo(n, "lu3", 0, env_id)
     except ImportError as exc:

@@ -3,10 +3,10 @@
 Each figure is the mean time of one ``step`` over chunks of ``CHUNK`` steps holding the initial
 controls (the flight does not end inside a chunk, so every call does a whole step); the flights
 are restarted between chunks, outside the timing. For the single env the parts are the compiled
-one-aircraft step (:func:`~lucontrol_env.sim.batch_kernel.step_one` on the core's arrays), the
+one-aircraft step (``step_one`` on the core's arrays), the
 env's own ``step`` around it (per-step info included: the single env always builds it), and
 Gymnasium's wrappers that ``gym.make`` adds. For the vector env at N aircraft they are the compiled
-batched step (:meth:`~lucontrol_env.sim.core.FlightCore.step`), the vector env's ``step`` around it
+batched step (``step``), the vector env's ``step`` around it
 without per-step info (the default), and the per-step info of ``step_info=True``.
 """
 
@@ -94,7 +94,7 @@ def vector_env_split(env_id: str, n: int, seconds: float = 0.5) -> dict[str, Any
 
 
 def step_split(env_id: str, seconds: float = 0.5) -> dict[str, Any]:
-    """:func:`single_env_split` and :func:`vector_env_split` at each of ``SPLIT_SIZES``."""
+    """``single_env_split`` and ``vector_env_split`` at each of ``SPLIT_SIZES``."""
     return {
         "single": single_env_split(env_id, seconds),
         "vector": [vector_env_split(env_id, n, seconds) for n in SPLIT_SIZES],

@@ -1,7 +1,7 @@
 """Training sweeps: algorithms x seeds (x a hyperparameter grid) of ``lucontrol train``, as Ray
 Tune trials (or one after another on this machine), scored on the leaderboard's suites.
 
-Each trial is one :func:`baselines.rl.train.train` run, unchanged: its run directory
+Each trial is one ``baselines.rl.train.train`` run, unchanged: its run directory
 ``<out>/runs/<env>__<algo>__<seed>[__<grid tag>]`` holds the checkpoints, TensorBoard logs,
 ``model.zip`` and ``model.json`` exactly as ``lucontrol train`` writes them. Tune keeps the
 sweep's own state under ``<out>/tune``; after a crash (or a killed driver) ``resume`` restores
@@ -10,7 +10,7 @@ run's last complete checkpoint (``lucontrol train --resume``).
 
 When every trial has finished, each model is flown through the chosen leaderboard suites and the
 seeds of one algorithm (and grid point) are aggregated by the leaderboard's own seed statistics
-(:func:`benchmarks.leaderboard.scoring.seed_groups`); everything goes to ``<out>/sweep.json``.
+(``benchmarks.leaderboard.scoring.seed_groups``); everything goes to ``<out>/sweep.json``.
 """
 
 from __future__ import annotations
@@ -132,7 +132,7 @@ class SweepConfig:
         ]
 
     def hyperparams(self, algo: str) -> dict[str, Any]:
-        """The overrides for ``algo``: every plain ``key`` and every ``<algo>:key`` of :attr:`hp`."""
+        """The overrides for ``algo``: every plain ``key`` and every ``<algo>:key`` of ``hp``."""
         out = {k: v for k, v in self.hp.items() if ":" not in k}
         for k, v in self.hp.items():
             prefix, _, name = k.partition(":")
@@ -193,7 +193,7 @@ def train_trial(cfg: SweepConfig, trial: dict[str, Any]) -> dict[str, Any]:
 
 
 def _tune_trial(config: dict[str, Any]) -> None:
-    """Tune function trainable: one :func:`train_trial`, reported once at its end."""
+    """Tune function trainable: one ``train_trial``, reported once at its end."""
     from ray import tune
 
     cfg = SweepConfig(**config["sweep"])

@@ -79,7 +79,7 @@ def worker_pool(
     initargs: tuple[Any, ...] = (),
     env: dict[str, str] | None = None,
 ) -> Iterator[ProcessPoolExecutor]:
-    """A spawned :class:`ProcessPoolExecutor` of ``workers`` processes that die with this one.
+    """A spawned ``ProcessPoolExecutor`` of ``workers`` processes that die with this one.
 
     Args:
         workers: Number of processes.

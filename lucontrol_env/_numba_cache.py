@@ -2,7 +2,7 @@
 
 ``@njit(cache=True)`` checks only the timestamp of each function's own file, so editing a callee
 in another file (a table look-up, say), or a module constant that compiled code froze into its
-machine code (the state envelope of :mod:`lucontrol_env.model.state`, say), would leave the cached
+machine code (the state envelope of ``lucontrol_env.model.state``, say), would leave the cached
 machine code running the old version. Every compiled function therefore caches under a directory
 named by a hash of the sources of the *compiled closure*: the modules that use Numba and every
 project module they import, transitively. Editing anything else (a command's help text, a report)
@@ -72,7 +72,7 @@ def compiled_closure(root: Path = _ROOT) -> list[str]:
 
 
 def source_hash(root: Path = _ROOT) -> str:
-    """SHA-256 (first 16 hex digits) over the sources of :func:`compiled_closure`."""
+    """SHA-256 (first 16 hex digits) over the sources of ``compiled_closure``."""
     modules = _module_files(root)
     digest = hashlib.sha256()
     for name in compiled_closure(root):

@@ -1,8 +1,8 @@
 """Files and JSON at the bottom of the layers: atomic writes and plain JSON values.
 
 Every result file is written through a temporary file beside its target and a rename, so an
-interrupted write leaves the previous file intact (:func:`atomic_write_files` for files that belong
-together). :func:`to_jsonable` turns dataclasses and NumPy values into plain JSON types.
+interrupted write leaves the previous file intact (``atomic_write_files`` for files that belong
+together). ``to_jsonable`` turns dataclasses and NumPy values into plain JSON types.
 """
 
 from __future__ import annotations
@@ -108,5 +108,5 @@ def atomic_write_files(files: dict[str | Path, bytes]) -> list[Path]:
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:
-    """Text version of :func:`atomic_write_bytes` (UTF-8)."""
+    """Text version of ``atomic_write_bytes`` (UTF-8)."""
     return atomic_write_bytes(path, text.encode("utf-8"))

@@ -1,9 +1,9 @@
 """Registration of the environment ids with Gymnasium (versioned, as Gymnasium's own envs).
 
-Every row of :data:`lucontrol_env.tasks.catalog.TASKS` is registered with its single entry point
+Every row of ``lucontrol_env.tasks.catalog.TASKS`` is registered with its single entry point
 and its natively batched vector entry point, plus an incremental-action variant
 ``<Name>Incremental-v0`` (arguments ``increment_gain`` and the plain env's, see
-:mod:`lucontrol_env.envs.wrappers`), the env the shipped agents were trained on.
+``lucontrol_env.envs.wrappers``), the env the shipped agents were trained on.
 
 Version history (every id of the catalog moves together):
 
@@ -11,7 +11,7 @@ Version history (every id of the catalog moves together):
   place of the earlier Mattingly thrust lapse) changed the dynamics under these same ids; they
   stay ``-v0`` because the earlier aircraft was never released.
 * From the first release on, a change of the dynamics (the airframe tables, whose SHA-256
-  :func:`lucontrol_env.model.provenance.model_stamp` records with every result) bumps the id.
+  ``lucontrol_env.model.provenance.model_stamp`` records with every result) bumps the id.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from lucontrol_env.tasks.catalog import ENV_IDS, TASKS, incremental_env_id
 
 __all__ = ["ENV_IDS", "VECTOR_ENTRY_POINTS", "incremental_env_id", "register_envs"]
 
-#: Task kind -> its natively batched entry point in :mod:`lucontrol_env.envs.vector_env`.
+#: Task kind -> its natively batched entry point in ``lucontrol_env.envs.vector_env``.
 _VECTOR_ENTRY = {
     "climb": "make_climb_vector_env",
     "point_to_point": "make_point_to_point_vector_env",

@@ -110,7 +110,7 @@ class AtomicCheckpointCallback(BaseCallback):
     """Every ``save_freq`` environment steps write ``ckpt_<steps>.zip`` (model), its replay buffer
     (off-policy algorithms) and VecNormalize statistics, each through a temporary file and a rename,
     and last ``latest.json`` naming them. An interruption mid-write therefore never leaves
-    ``latest.json`` pointing at a partial file; :func:`latest_checkpoint` reads it on resume.
+    ``latest.json`` pointing at a partial file; ``latest_checkpoint`` reads it on resume.
     Older checkpoints beyond ``keep`` are deleted (replay buffers are large)."""
 
     def __init__(
@@ -156,7 +156,7 @@ def save_checkpoint(
     model: Any, save_dir: Path, steps: int, keep: int = 2, wall_time_s: float = 0.0
 ) -> Path:
     """Write model, replay buffer and VecNormalize stats for ``steps`` and point ``latest.json``
-    at them (see :class:`AtomicCheckpointCallback`)."""
+    at them (see ``AtomicCheckpointCallback``)."""
     save_dir.mkdir(parents=True, exist_ok=True)
     entry: dict[str, Any] = {
         "timesteps": steps,

@@ -2,7 +2,7 @@
 
 Per-environment hyperparameters (network, learning rate, ``n_envs``, ``n_timesteps``, env kwargs
 incl. ``control_dt_s`` and ``randomisation``, ``normalize``) live in the RL Baselines3 Zoo YAML files
-``baselines/rl/hyperparams/{ppo,sac,td3}.yml``; :class:`TrainConfig` holds what belongs to one run
+``baselines/rl/hyperparams/{ppo,sac,td3}.yml``; ``TrainConfig`` holds what belongs to one run
 (algorithm, env, seed, budget, where to write) and the few overrides a user may want.
 """
 
@@ -64,7 +64,7 @@ class TrainConfig:
 
     control_dt_s: float | None = None
     """Override of the env's control interval (s); the YAML uses 0.1 s for learning
-    (:data:`LEARNING_CONTROL_DT_S`)."""
+    (``LEARNING_CONTROL_DT_S``)."""
 
     checkpoint_freq: int = 20_000
     """Save a checkpoint every this many environment steps (summed over copies)."""

@@ -1,7 +1,7 @@
 """Checks of a hyperparameter entry before any training work: names, types and ranges.
 
 An entry comes from an RL Zoo YAML file and ``--hp`` overrides. After
-:func:`baselines.rl.zoo.split_entry` every remaining key must be an argument of the algorithm's
+``baselines.rl.zoo.split_entry`` every remaining key must be an argument of the algorithm's
 constructor (``inspect.signature``); a key whose constructor default is a number must be a finite
 number (an integral float such as ``1e6`` for an integer argument is converted), and the arguments
 with a meaningful range are checked against it (``0 <= gamma <= 1``, ``buffer_size >= 1``, ...).

@@ -1,5 +1,5 @@
 """What is recorded beside every trained model: versions, command, budget, env kwargs, results
-(the model stamp itself comes from :func:`lucontrol_env.model.provenance.model_stamp`)."""
+(the model stamp itself comes from ``lucontrol_env.model.provenance.model_stamp``)."""
 
 from __future__ import annotations
 

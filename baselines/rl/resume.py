@@ -4,7 +4,7 @@ A run folder holds ``hyperparams.json``: one part per start (the fresh start, th
 resume), each with the timestep it started from, the hyperparameters it trained with (the Zoo
 entry with its overrides, as in ``model.json``) and what it changed. A resume compares its own
 entry (the hyperparameter file and its ``--hp``) with the last part's: the hyperparameters the
-algorithm only reads while it trains (:data:`RESUMABLE`: learning rate, epochs, batch size, ...)
+algorithm only reads while it trains (``RESUMABLE``: learning rate, epochs, batch size, ...)
 are applied to the loaded model and recorded; any other difference (the network, ``n_steps``,
 ``n_envs``, the env, the normalisation, ...) is refused in one line, since the checkpoint cannot
 take it.
@@ -121,7 +121,7 @@ def recorded_hyperparams(
     from_config: Callable[[TrainConfig], dict[str, Any]],
 ) -> dict[str, Any]:
     """What the run trained with last: its ``hyperparams.json``, or for a run that predates it,
-    ``from_config`` of the :class:`TrainConfig` its ``config.json`` holds.
+    ``from_config`` of the ``TrainConfig`` its ``config.json`` holds.
 
     Raises:
         ValueError: neither file tells.

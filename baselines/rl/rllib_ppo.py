@@ -3,11 +3,11 @@ runners.
 
 RLlib's env runners are separate processes (Ray actors, possibly on other nodes) that build the
 env themselves with ``gym.make_vec(config.env, ...)``. A plain id such as ``"LuClimb-v0"`` is
-unknown there because nothing imported :mod:`lucontrol_env` in that process. Two forms work:
+unknown there because nothing imported ``lucontrol_env`` in that process. Two forms work:
 
 * the module-qualified id ``"lucontrol_env:LuClimb-v0"`` (Gymnasium imports the module first) -
-  what :func:`ppo_config` passes;
-* the plain id after :func:`register_rllib_envs` in the driver: it enters every LuControl id in
+  what ``ppo_config`` passes;
+* the plain id after ``register_rllib_envs`` in the driver: it enters every LuControl id in
   Ray Tune's env registry, which the cluster shares with every runner (``ppo_config(...,
   register=True)`` does that and passes the plain id).
 
@@ -88,11 +88,11 @@ def ppo_config(
 ) -> Any:
     """An RLlib ``PPOConfig`` for ``env_id`` with ``num_env_runners`` remote runners.
 
-    With ``register`` the plain id is used after :func:`register_rllib_envs`; else the
-    module-qualified id (:func:`rllib_env_id`). The env gets ``env_config`` as keyword arguments (default ``{"control_dt_s": 0.1}``, the
+    With ``register`` the plain id is used after ``register_rllib_envs``; else the
+    module-qualified id (``rllib_env_id``). The env gets ``env_config`` as keyword arguments (default ``{"control_dt_s": 0.1}``, the
     control interval the shipped agents learn at). Rewards and observations are the env's own
     (no incremental actions or normalisation: those are the SB3 stack's, see
-    :mod:`baselines.rl.train`).
+    ``baselines.rl.train``).
 
     ``sample_timeout_s`` is how long the algorithm waits for a runner's first samples: RLlib's
     60 s default is shorter than compiling the flight model on a fresh install or after a source

@@ -35,7 +35,7 @@ def claim_run_dir(cfg: TrainConfig, now_s: float | None = None) -> tuple[Path, b
 
     Without ``run_name`` the folder is always new (see the module docstring). A named folder
     that exists without a checkpoint (left by a run stopped before its first one) is reused; the
-    run's lock (:func:`hold_run_lock`) refuses it while another process trains there.
+    run's lock (``hold_run_lock``) refuses it while another process trains there.
 
     Raises:
         ValueError: the named run has a checkpoint already (continue it with ``--resume``).
@@ -98,7 +98,7 @@ def _run_order(run: Path) -> tuple[int, int, str]:
 def find_run_dir(cfg: TrainConfig, needs_vecnormalize: bool = False) -> Path:
     """The run directory to resume: ``run_name`` if given, else the newest run of this
     env/algo/seed under ``out_dir`` that has a checkpoint (a complete one, or what a run killed
-    during its first checkpoint left, see :func:`salvage_checkpoint`).
+    during its first checkpoint left, see ``salvage_checkpoint``).
 
     Raises:
         FileNotFoundError: no such run with a checkpoint.
@@ -121,7 +121,7 @@ def find_run_dir(cfg: TrainConfig, needs_vecnormalize: bool = False) -> Path:
 
 
 def resume_point(cfg: TrainConfig, needs_vecnormalize: bool) -> tuple[Path, dict[str, Any]]:
-    """The run to resume (:func:`find_run_dir`) and its checkpoint; one salvaged from a run
+    """The run to resume (``find_run_dir``) and its checkpoint; one salvaged from a run
     killed while it wrote the checkpoint is reported on stderr with what it lost."""
     run_dir = find_run_dir(cfg, needs_vecnormalize=needs_vecnormalize)
     ckpt = latest_checkpoint(run_dir / "checkpoints") or salvage_checkpoint(

@@ -5,15 +5,15 @@ The wrapper stack, from the inside out (each env copy):
 1. ``gym.make(env_id, **env_kwargs)`` - the env with the Zoo entry's kwargs: ``control_dt_s``
    (0.1 s for learning), ``randomisation="paper"`` (a new perturbation, wind on/off and aero scale
    at every reset); the env truncates itself at the end of the reference;
-2. the Zoo entry's ``env_wrapper`` list: :class:`baselines.rl.wrappers.IncrementalAction` (the
-   agent's action changes the controls, starting from trim), :class:`baselines.rl.wrappers.
-   TrainingReward` (the training reward, sharper near zero error than the env's) and
-   :class:`baselines.rl.wrappers.EpisodeMetricsInfo` (E_bar, E_max, crash flags into ``info``);
+2. the Zoo entry's ``env_wrapper`` list: ``baselines.rl.wrappers.IncrementalAction`` (the
+   agent's action changes the controls, starting from trim), ``baselines.rl.wrappers.
+   TrainingReward`` (the training reward, sharper near zero error than the env's) and
+   ``baselines.rl.wrappers.EpisodeMetricsInfo`` (E_bar, E_max, crash flags into ``info``);
 3. SB3 ``Monitor`` - episode return and length (and the metrics) in ``monitor.csv``;
 4. ``DummyVecEnv`` of ``n_envs`` copies; or, when ``vectorization`` allows (``auto``,
    ``native``) and there is one env id, LuControl's batched vector env through its SB3 adapter
-   (:mod:`lucontrol_env.envs.sb3_vec`; one compiled step for all copies) with the batched wrappers of
-   :mod:`baselines.rl.vec_wrappers` in place of 2 and ``VecMonitor`` in place of 3 (no
+   (``lucontrol_env.envs.sb3_vec``; one compiled step for all copies) with the batched wrappers of
+   ``baselines.rl.vec_wrappers`` in place of 2 and ``VecMonitor`` in place of 3 (no
    ``monitor.csv``);
 5. ``VecNormalize`` when the entry says ``normalize`` (see the YAML files for why), whose statistics
    are saved beside the model as ``model_vecnormalize.pkl``.
@@ -22,10 +22,10 @@ A run directory ``<out>/<env>__<algo>__<seed>__<time>/`` holds ``config.json``, 
 (TensorBoard), ``monitor/``, ``checkpoints/`` (atomic, with ``latest.json``), ``eval/``
 (EvalCallback's ``evaluations.npz`` and ``best_model.zip``) and, at the end, ``model.zip``,
 ``model_vecnormalize.pkl`` and ``model.json`` (the metadata), and ``hyperparams.json`` (what each
-part of the run trained with). The folder is the run's own (:mod:`baselines.rl.runs`: created
+part of the run trained with). The folder is the run's own (``baselines.rl.runs``: created
 exclusively, locked while it trains). ``resume=True`` continues the newest such run from its last
 complete checkpoint (model, replay buffer, VecNormalize statistics), applying the hyperparameters
-a checkpoint can take and refusing the others (:mod:`baselines.rl.resume`); its evaluations fall
+a checkpoint can take and refusing the others (``baselines.rl.resume``); its evaluations fall
 on the same global steps as an uninterrupted run's.
 """
 
@@ -94,7 +94,7 @@ PROJECT_OBJECTS: dict[str, Any] = {
 
 def resolve_object(dotted: str) -> Any:
     """A wrapper or callback named in a hyperparameter file: the project's own from
-    :data:`PROJECT_OBJECTS`, any other (the user's) imported by name."""
+    ``PROJECT_OBJECTS``, any other (the user's) imported by name."""
     found = PROJECT_OBJECTS.get(dotted)
     return found if found is not None else import_object(dotted)
 
@@ -128,7 +128,7 @@ def algo_class(algo: str) -> type[BaseAlgorithm]:
 
 def load_entry(cfg: TrainConfig) -> ZooEntry:
     """The Zoo entry of ``cfg``'s (first) env id with ``cfg``'s overrides applied, checked
-    (:mod:`baselines.rl.hp_checks`) before any work.
+    (``baselines.rl.hp_checks``) before any work.
 
     Raises:
         ValueError: a broken file or entry, an unknown hyperparameter, a value of the wrong type or
@@ -332,15 +332,15 @@ def _plan_resume(
 def train(cfg: TrainConfig) -> TrainResult:
     """Train (or resume) one run; write the model, its statistics and metadata.
 
-    A fresh run trains in a folder of its own (:func:`baselines.rl.runs.claim_run_dir`); a
+    A fresh run trains in a folder of its own (``baselines.rl.runs.claim_run_dir``); a
     resume applies the hyperparameters it may change and refuses the others
-    (:mod:`baselines.rl.resume`); either holds the run's lock while it trains.
+    (``baselines.rl.resume``); either holds the run's lock while it trains.
 
     Args:
         cfg: The run's configuration.
 
     Returns:
-        The :class:`TrainResult`.
+        The ``TrainResult``.
 
     Raises:
         FileNotFoundError: ``resume`` without a run to resume, or a missing hyperparameter file.

@@ -1,9 +1,9 @@
 """Batched versions of the training wrappers, for LuControl's native vector env.
 
-:func:`baselines.rl.train.make_vec_env` uses them when it trains on
-:func:`lucontrol_env.envs.sb3_vec.make_sb3_vec_env` (one compiled step for all copies) instead of a
+``baselines.rl.train.make_vec_env`` uses them when it trains on
+``lucontrol_env.envs.sb3_vec.make_sb3_vec_env`` (one compiled step for all copies) instead of a
 ``DummyVecEnv`` of single envs; they compute exactly what the per-env wrappers of
-:mod:`baselines.rl.wrappers` compute.
+``baselines.rl.wrappers`` compute.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ def _array(obs: VecEnvObs) -> np.ndarray:
 
 
 class VecIncrementalAction(VecEnvWrapper):
-    """:class:`baselines.rl.wrappers.IncrementalAction` for a VecEnv: the agent's actions change
+    """``baselines.rl.wrappers.IncrementalAction`` for a VecEnv: the agent's actions change
     the previous env actions read from the last observations (of the new episode after a reset)."""
 
     def __init__(self, venv: Any, gain: float = INCREMENT_GAIN) -> None:
@@ -58,7 +58,7 @@ class VecIncrementalAction(VecEnvWrapper):
 
 
 class VecTrainingReward(VecEnvWrapper):
-    """:class:`baselines.rl.wrappers.TrainingReward` for a VecEnv. The smoothness term is formed
+    """``baselines.rl.wrappers.TrainingReward`` for a VecEnv. The smoothness term is formed
     from the previous actions in the observations before and after the step (the env's own
     ``-W_SMOOTH * mean((a_k - a_{k-1})^2)``), the terminal term from terminations that are not
     time limits; ended environments are scored on ``infos[i]["terminal_observation"]``."""
@@ -93,7 +93,7 @@ class VecTrainingReward(VecEnvWrapper):
 
 
 class VecTrainingRewardWide(VecTrainingReward):
-    """:class:`baselines.rl.wrappers.TrainingRewardWide` for a VecEnv."""
+    """``baselines.rl.wrappers.TrainingRewardWide`` for a VecEnv."""
 
     TERMS = TrainingRewardWide.TERMS
 

@@ -1,7 +1,7 @@
 """Gymnasium wrappers of the training stack (also named by ``env_wrapper`` in the Zoo YAML files).
 
-:class:`IncrementalAction` (and :func:`incremental_to_env_action`, ``INCREMENT_GAIN``) is
-:mod:`lucontrol_env.envs.wrappers`'s, re-exported here under the name the hyperparameter files and
+``IncrementalAction`` (and ``incremental_to_env_action``, ``INCREMENT_GAIN``) is
+``lucontrol_env.envs.wrappers``'s, re-exported here under the name the hyperparameter files and
 the shipped agents' metadata give it, ``baselines.rl.wrappers.IncrementalAction``.
 """
 
@@ -35,7 +35,7 @@ METRIC_KEYS: tuple[str, ...] = ("E_bar_ft", "E_max_ft", "crashed", "departed")
 class TrainingReward(gym.Wrapper):
     """The reward the agents are trained on: the env's tracking reward made sharper near zero error.
 
-    The env's reward (:mod:`lucontrol_env.sim.kernel`) scores altitude with ``exp(-|e_h| / 200 ft)``,
+    The env's reward (``lucontrol_env.sim.kernel``) scores altitude with ``exp(-|e_h| / 200 ft)``,
     whose slope at 10 ft of error is a twentieth of its slope at zero; agents trained on it settle
     for tens of feet. The benchmark judges E_bar (Eq. 23), so training adds a narrow altitude term
     and weighs velocity (the Challenge's Mach limit is about 10 ft/s) more:
@@ -70,7 +70,7 @@ class TrainingReward(gym.Wrapper):
 
 
 class TrainingRewardWide(TrainingReward):
-    """:class:`TrainingReward` with a third, wide altitude term, for the minimum-time climb:
+    """``TrainingReward`` with a third, wide altitude term, for the minimum-time climb:
 
         r = 0.25 exp(-|e_h| / 25 ft) + 0.15 exp(-|e_h| / 250 ft) + 0.15 exp(-|e_h| / 2500 ft)
             + 0.15 exp(-|e_theta| / 2 deg) + 0.15 exp(-|e_V| / 10 ft/s)
@@ -94,7 +94,7 @@ class TrainingRewardWide(TrainingReward):
 def tracking_reward(
     observation: np.ndarray, terms: tuple[tuple[int, float, float], ...] = TrainingReward.TERMS
 ) -> np.ndarray:
-    """The tracking part of :class:`TrainingReward` (or of ``terms``) for observation(s) (40,) or
+    """The tracking part of ``TrainingReward`` (or of ``terms``) for observation(s) (40,) or
     (N, 40): ``sum_k w_k exp(-|e_{i_k}| / scale_k)`` over the masked tracking errors."""
     e = np.abs(decode_observation(observation).error)
     return sum(w * np.exp(-e[..., i] / scale) for i, w, scale in terms)

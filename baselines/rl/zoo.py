@@ -107,7 +107,7 @@ def read_entry(path: str | Path, env_id: str) -> dict[str, Any]:
 
 
 def split_entry(entry: dict[str, Any], n_actions: int = 2) -> ZooEntry:
-    """Split a Zoo mapping into a :class:`ZooEntry` (see the module docstring)."""
+    """Split a Zoo mapping into a ``ZooEntry`` (see the module docstring)."""
     hp = dict(entry)
     raw = dict(entry)
     try:

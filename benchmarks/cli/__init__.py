@@ -1,4 +1,4 @@
-"""The ``lucontrol`` command line (:mod:`benchmarks.cli.main`), one module per subcommand."""
+"""The ``lucontrol`` command line (``benchmarks.cli.main``), one module per subcommand."""
 
 from benchmarks.cli.main import UsageError, build_parser, main
 

@@ -34,7 +34,7 @@ def human_number(value: float) -> str:
 
 
 def human_text(value: Any) -> str:
-    """One value of a result, rounded for reading (see :func:`human_number`)."""
+    """One value of a result, rounded for reading (see ``human_number``)."""
     value = to_jsonable(value)
     if isinstance(value, bool) or value is None:
         return {True: "yes", False: "no", None: "-"}[value]

@@ -8,7 +8,7 @@ two renames (the previous set waits in ``.NAME.old-PID`` in between and is put b
 run if the process died there). A killed run therefore never leaves a folder that mixes two runs;
 its temporary folder is removed by the next run once its process is gone. Two runs never write one
 folder at once: the first holds an exclusive lock on it (``flock`` of a file named by the folder's
-path in the temporary directory, :func:`lock_file`; released when the process ends however it
+path in the temporary directory, ``lock_file``; released when the process ends however it
 ends) from the check to the end, and the second is refused.
 
 No command writes into the installed packages (``lucontrol_env``, ``baselines``, ``benchmarks``):
@@ -43,7 +43,7 @@ _LOCKS: dict[Path, int] = {}
 
 
 def package_folders() -> list[Path]:
-    """The installed folders of :data:`PACKAGES` (found without importing them)."""
+    """The installed folders of ``PACKAGES`` (found without importing them)."""
     folders = []
     for name in PACKAGES:
         spec = importlib.util.find_spec(name)
@@ -76,7 +76,7 @@ def lock_file(target: Path) -> Path:
 
 
 def lock_output(target: Path, option: str) -> None:
-    """Hold an exclusive lock on ``target`` for the rest of this process (:func:`lock_file`);
+    """Hold an exclusive lock on ``target`` for the rest of this process (``lock_file``);
     a no-op where ``fcntl`` does not exist or the lock file cannot be made.
 
     Raises:
@@ -145,7 +145,7 @@ def check_file_path(path: str, option: str) -> Path:
 
 def check_output_dir(path: str, option: str, marker: str) -> Path:
     """A folder the command may replace with its output set, checked before any work, and
-    locked for this process (:func:`lock_output`).
+    locked for this process (``lock_output``).
 
     Allowed: a folder that does not exist yet, an empty one, or a previous output of the same
     command (it holds ``marker``), outside the installed packages. Stale temporary folders of

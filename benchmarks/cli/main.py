@@ -1,7 +1,7 @@
 """The ``lucontrol`` command: the top of the layers.
 
-Every subcommand is one module of :mod:`benchmarks.cli` with ``register(subparsers)``, named in
-:data:`COMMANDS` (the one table of subcommands; nothing is discovered). Only the module of the
+Every subcommand is one module of ``benchmarks.cli`` with ``register(subparsers)``, named in
+``COMMANDS`` (the one table of subcommands; nothing is discovered). Only the module of the
 subcommand being run is imported, so ``lucontrol fly`` never loads the training stack. Bad
 arguments or inputs (including files that cannot be read or written) get one line on stderr and
 exit code 2, never a traceback (set ``LUCONTROL_DEBUG=1`` to see one). A warning is one line too,
@@ -71,7 +71,7 @@ _ROLE = re.compile(r":(?:data|class|func|meth|mod|attr|obj|const):`~?([^`]+)`")
 
 
 def terminal_text(text: str) -> str:
-    """Docstring reST as plain terminal text: ````x```` -> ``x``, ``:class:`a.B``` -> ``B``; a
+    """Docstring reST as plain terminal text: ````x```` -> ``x``, ````a.B```` -> ``B``; a
     parenthesis holding only a cross-reference is dropped."""
     text = re.sub(r"\s*\(:(?:data|class|func|meth|mod|attr|obj|const):`[^`]+`\)", "", text)
     text = _ROLE.sub(lambda m: m.group(1).rsplit(".", 1)[-1], text)

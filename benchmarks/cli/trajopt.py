@@ -79,7 +79,7 @@ def energy_state_check(reference: Any, airframe: Any, throttle_deg: float) -> di
     """The energy-state (Rutowski) time between the climb's first and last energy heights.
 
     The optimal climb flies the same tables at the same throttle bound, so it may not be faster
-    than this estimate (:mod:`lucontrol_env.model.energy_state`).
+    than this estimate (``lucontrol_env.model.energy_state``).
     """
     x = reference.state
     e0 = float(energy_height_ft(x[0, IH], x[0, IV]))

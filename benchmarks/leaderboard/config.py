@@ -33,7 +33,7 @@ class LeaderboardConfig:
 
     Attributes:
         entries: Policy specs (registered names, ``module:object``, ``.zip`` paths).
-        suites: Suite names among :data:`SUITE_ORDER`.
+        suites: Suite names among ``SUITE_ORDER``.
         mc_n: Number of Monte-Carlo cases.
         seed: Seed of the Monte-Carlo study whose first ``mc_n`` flights the ``monte_carlo``
             suite flies (flights themselves are deterministic).
@@ -70,7 +70,7 @@ def default_entries() -> list[str]:
 
 
 def suite_cases(cfg: LeaderboardConfig) -> dict[str, list[Any]]:
-    """The :class:`lucontrol_env.tasks.suites.Case` list of every configured suite."""
+    """The ``lucontrol_env.tasks.suites.Case`` list of every configured suite."""
     out: dict[str, list[Any]] = {}
     for name in cfg.suites:
         if name == "point_to_point":

@@ -1,6 +1,6 @@
 """One entry's flights on one chunk of a suite: the env at the entry's control interval, the
 policy for it, the flights in one vector env with one batched ``predict`` per step
-(:func:`benchmarks.flying.fly_batch`), and the entry's ``predict`` time per control step."""
+(``benchmarks.flying.fly_batch``), and the entry's ``predict`` time per control step."""
 
 from __future__ import annotations
 
@@ -30,7 +30,7 @@ class FlightResult:
     time_s: np.ndarray = field(repr=False)
     altitude_error_ft: np.ndarray = field(repr=False)
     #: Control steps flown, and the chunk's ``predict`` time per flight-step (s); see
-    #: :mod:`benchmarks.leaderboard.runner`.
+    #: ``benchmarks.leaderboard.runner``.
     steps: int = 0
     policy_s_per_step: float = 0.0
 
@@ -43,7 +43,7 @@ class FlightResult:
 def worker_init() -> None:
     """Process-pool initializer: one torch thread per worker (if torch is installed); an agent's
     note that it comes from other airframe tables is given once by the parent
-    (:func:`benchmarks.leaderboard.scoring.entry_info`), not by every worker."""
+    (``benchmarks.leaderboard.scoring.entry_info``), not by every worker."""
     warnings.filterwarnings("ignore", category=OtherModelWarning)
     try:
         import torch

@@ -2,7 +2,7 @@
 
 The oracle's bounds (``lucontrol_env/data/oracle_bounds.json``, made by
 ``lucontrol report oracle-bounds``) give, for each Challenge task and each point-to-point
-task, the best achievable E_max and E_bar of that very flight (see :mod:`lucontrol_env.trajopt`).
+task, the best achievable E_max and E_bar of that very flight (see ``lucontrol_env.trajopt``).
 For every entry and flight of those suites the ratios
 
     r_max = E_max(entry) / E_max(oracle),      r_bar = E_bar(entry) / E_bar(oracle)

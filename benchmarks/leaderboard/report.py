@@ -331,7 +331,7 @@ def _save(fig: Any, path: Path) -> Path:
 
 def bar_chart(result: dict[str, Any], s: str, path: Path) -> Path | None:
     """Per algorithm on one suite: the IQM of the crash-penalised E_bar with its 95 % interval
-    (:mod:`benchmarks.leaderboard.seed_stats`; log scale, ranked as the leaderboard ranks, entries with failed
+    (``benchmarks.leaderboard.seed_stats``; log scale, ranked as the leaderboard ranks, entries with failed
     flights in red and hatched); without rliable, the mean E_bar per entry."""
     stats = (result.get("seed_stats") or {}).get("suites", {}).get(s)
     if stats:

@@ -1,7 +1,7 @@
 """The leaderboard: every policy, scripted or learned, flown through the same suites and judged by
 the paper's metrics.
 
-Suites (:mod:`lucontrol_env.tasks.suites`): ``table1`` and ``table2`` (the paper's initial-state
+Suites (``lucontrol_env.tasks.suites``): ``table1`` and ``table2`` (the paper's initial-state
 perturbations on the minimum-time climb), ``robustness`` (wind of Eq. 32, aero +-30 %),
 ``challenge`` (the three Eq. 37 tasks) and ``monte_carlo`` (the first ``mc_n`` flights of the
 Monte-Carlo study with ``seed``, the very flights ``lucontrol montecarlo --seed SEED`` starts
@@ -57,9 +57,9 @@ from lucontrol_env.model.provenance import model_stamp
 def leaderboard_tasks(
     cfg: LeaderboardConfig, cases: dict[str, list[Any]]
 ) -> list[tuple[str, str, str, list[Any]]]:
-    """The chunks to fly, ``(spec, suite, env_id, cases)``, in the order :func:`assemble` reads:
+    """The chunks to fly, ``(spec, suite, env_id, cases)``, in the order ``assemble`` reads:
     entry by entry, suite by suite, env id (and task arguments) by env id, at most
-    :data:`CHUNK_SIZE` cases each."""
+    ``CHUNK_SIZE`` cases each."""
     tasks: list[tuple[str, str, str, list[Any]]] = []
     for spec in cfg.entries:
         for suite_name, suite_cases_ in cases.items():

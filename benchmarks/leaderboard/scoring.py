@@ -168,7 +168,7 @@ def _agent_metadata(spec: str) -> dict[str, Any] | None:
 def entry_info(spec: str) -> dict[str, Any]:
     """Name, kind (scripted, learned, user) and, for a pretrained agent, its group and algorithm;
     for a learned one from other airframe tables (or another version), that note, under
-    ``other_model``, also given as an :class:`OtherModelWarning`."""
+    ``other_model``, also given as an ``OtherModelWarning``."""
     info: dict[str, Any] = {"name": spec, "kind": "user", "group": None}
     if spec in SCRIPTED_ENTRIES:
         info["kind"] = "scripted"

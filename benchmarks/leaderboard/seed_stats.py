@@ -12,7 +12,7 @@ E_bar* = E_bar (Eq. 23). The leaderboard's own ranking (fewer failed flights fir
 
 Per entry and suite the runs are the entry's seeds (a pretrained group ``...-s0``, ``-s1``, ... is
 one algorithm with several runs; any other entry one run) and the tasks the suite's flights:
-:func:`interval_estimates` gives the IQM over runs x flights (``rliable.metrics.aggregate_iqm``) and
+``interval_estimates`` gives the IQM over runs x flights (``rliable.metrics.aggregate_iqm``) and
 its 95 % interval (``rliable.library.get_interval_estimates``, stratified bootstrap over runs within
 each flight, flights resampled too when there is one run). ``rliable`` is in the ``[rl]`` extra;
 without it the leaderboard is written without intervals.

@@ -1,15 +1,15 @@
 """Reproduction of the paper's experiments: Tables 1-2, Sec. V robustness, Sec. VI tasks.
 
-:func:`benchmarks.reproduction.run.run_reproduction` builds the flights (:class:`Job`), flies them
-on all cores (spawn-safe worker :func:`run_job`), repeats each at half the control interval, and
-hands the results to :mod:`benchmarks.reproduction.report`, which writes ``REPRODUCTION.md``, ``reproduction.json`` and
+``benchmarks.reproduction.run.run_reproduction`` builds the flights (``Job``), flies them
+on all cores (spawn-safe worker ``run_job``), repeats each at half the control interval, and
+hands the results to ``benchmarks.reproduction.report``, which writes ``REPRODUCTION.md``, ``reproduction.json`` and
 the figures. The paper's numbers come from ``benchmarks/reproduction/paper_numbers.json``.
 
 Sections:
 
 * ``zero-error`` - exact tracking from zero initial error: on the climb's nominal case when
   ``LuClimb-v0`` is available, and always on a reference that is a flight of the nominal model
-  itself (:func:`model_flight_reference`), so the claim is tested on a trajectory the model flies;
+  itself (``model_flight_reference``), so the claim is tested on a trajectory the model flies;
 * ``comparison`` - the union of Table 1 and Table 2 perturbations on the climb, with I, II, III and
   III-QP (the paper flew I on Table 1, II on five of its rows, III on Table 2);
 * ``robustness`` - wind (Eq. 32), aero +-30 %, with III, III-QP and the open-loop replay;
@@ -17,7 +17,7 @@ Sections:
   with other weights (the paper says the results are insensitive to them);
 * ``halved`` - every flight above again at half the control interval;
 * beyond the paper (full run only): why III moves altitude the wrong way on gentle point-to-point
-  tasks (:func:`benchmarks.reproduction.lu3_diagnosis.diagnose`), with the ``lu3-gamma`` variant's numbers.
+  tasks (``benchmarks.reproduction.lu3_diagnosis.diagnose``), with the ``lu3-gamma`` variant's numbers.
 """
 
 from __future__ import annotations
@@ -126,7 +126,7 @@ def model_flight_reference(duration_s: float = 60.0, dt_s: float = 0.01, seed: i
     From trimmed level flight at 20,000 ft, Mach 0.7 the model is flown open loop under the trim
     controls plus smooth stabilator (+-1 deg) and throttle (+-8 deg) sinusoids; the states are
     sampled every ``dt_s`` and tabulated as the climb reference is
-    (:func:`lucontrol_env.tasks.climb_data.tabulate`: ``s_dot = f(s, u*)``, ``s_ddot`` of the kinematic
+    (``lucontrol_env.tasks.climb_data.tabulate``: ``s_dot = f(s, u*)``, ``s_ddot`` of the kinematic
     states in closed form). Zero initial error on it must give near-zero tracking error.
     """
     airframe = load_airframe()
@@ -303,7 +303,7 @@ class Reproduction:
     """Everything the report needs.
 
     Attributes:
-        results: One dict per flight (see :func:`run_job`).
+        results: One dict per flight (see ``run_job``).
         climb_ok: Whether LuClimb-v0 could be flown.
         climb_error: Why not, if not.
         quick: Whether this was the quick subset.
@@ -311,7 +311,7 @@ class Reproduction:
         workers: Processes used.
         control_dt_s: Control interval of the main runs (s).
         paper: The paper's numbers.
-        lu3_diagnosis: ``(steps, flights)`` of :func:`benchmarks.reproduction.lu3_diagnosis.diagnose`
+        lu3_diagnosis: ``(steps, flights)`` of ``benchmarks.reproduction.lu3_diagnosis.diagnose``
             (beyond the paper; not in the quick run), or None.
     """
 

@@ -14,7 +14,7 @@ Two parts:
    ``Delta = 1 s`` and the time at which the real response changes sign.
 2. **Flights** of gentle tasks (climb-rate demand far inside the aircraft's ability) with
    trim-hold, Lu I, Lu III (the paper's setup), Lu III with a longer horizon, Lu III controlling
-   only h and V, Lu III on flight path (``lu3-gamma``, :mod:`baselines.lu_gamma`) and NMPC: E_max,
+   only h and V, Lu III on flight path (``lu3-gamma``, ``baselines.lu_gamma``) and NMPC: E_max,
    E_bar, the final signed error and the largest excursion the wrong way.
 """
 
@@ -118,7 +118,7 @@ def _policies(include_nmpc: bool) -> dict[str, Any]:
 
 
 def fly_gentle(include_nmpc: bool = True) -> dict[str, Any]:
-    """Every policy of :func:`_policies` on every gentle task; metrics and altitude histories."""
+    """Every policy of ``_policies`` on every gentle task; metrics and altitude histories."""
     import gymnasium as gym
 
     results: dict[str, Any] = {}
@@ -269,7 +269,7 @@ def public(steps: list[dict[str, Any]], flights: dict[str, Any]) -> dict[str, An
 
 
 def diagnose(include_nmpc: bool = False) -> tuple[list[dict[str, Any]], dict[str, Any]]:
-    """The step responses at :data:`STEP_POINTS` and the gentle flights."""
+    """The step responses at ``STEP_POINTS`` and the gentle flights."""
     steps = [step_response(h, m) for _, h, m in STEP_POINTS]
     return steps, fly_gentle(include_nmpc=include_nmpc)
 

@@ -1,7 +1,7 @@
 """Design constants of the HPA-class airframe and the source of each.
 
-Every number the table builder (:mod:`lucontrol_env.data.build_tables`) uses is a field of
-:class:`Design`; :data:`SOURCES` says where it comes from (a published figure, a named
+Every number the table builder (``lucontrol_env.data.build_tables``) uses is a field of
+``Design``; ``SOURCES`` says where it comes from (a published figure, a named
 semi-empirical method, or a stated engineering assumption). The builder copies both into the
 manifest. Units are in the names (deg, ft, ft2, lbf, slug ft^2); ``_mac`` values are fractions of
 the mean aerodynamic chord aft of its leading edge.
@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class Design:
-    """Design constants; the source of each is in :data:`SOURCES` (degrees, ft, lbf, slug ft^2)."""
+    """Design constants; the source of each is in ``SOURCES`` (degrees, ft, lbf, slug ft^2)."""
 
     weight_lbf: float = 45_000.0
     wing_area_ft2: float = 608.0
@@ -200,4 +200,4 @@ REFERENCES: dict[str, str] = {
     ),
     "US 1976": "U.S. Standard Atmosphere, 1976, NOAA-S/T 76-1562",
 }
-"""Full citations of the short names used in :data:`SOURCES`."""
+"""Full citations of the short names used in ``SOURCES``."""

@@ -3,7 +3,7 @@
 The 1991-92 Controls Design Challenge tables are not public, so the aerodynamic and propulsion
 tables are built here from the published facts (weight, wing area, span, chord, thrust, limits;
 DESIGN.md) and documented semi-empirical methods. Every constant is a field of
-:class:`~lucontrol_env.data.airframe_design.Design`, either a published figure or a stated
+``Design``, either a published figure or a stated
 engineering assumption, with its source in ``SOURCES``; the manifest repeats both. Nothing is
 fitted to a controller.
 
@@ -31,11 +31,11 @@ Aerodynamics (per lifting surface, wing-body ``wb`` and horizontal tail ``h``):
   moves to mid-chord when the flow separates; ``V_H = S_h l_h / (S c)``;
 * pitch damping ``Cmq + Cm_alpha_dot`` over Mach, lumped in one table: the tail's pitch-rate
   term ``-2 eta_h V_H (l_h / c) a_h(M)`` and its downwash-lag term, the same times
-  ``d eps / d alpha``, each plus 10 % for wing and body (DATCOM form; :func:`pitch_damping_parts`).
+  ``d eps / d alpha``, each plus 10 % for wing and body (DATCOM form; ``pitch_damping_parts``).
 
 Thrust: two engines, the published F100-PW-200 installed-thrust deck scaled to the paper's
 2 x 34,000 lbf, continued above Mach 1.0 by Mattingly's lapse shape and above 50,000 ft by the J79
-deck's low-pressure loss (:mod:`lucontrol_env.data.thrust_model`); linear in power-lever angle
+deck's low-pressure loss (``lucontrol_env.data.thrust_model``); linear in power-lever angle
 idle -> military (20 -> 87 deg) and military -> maximum (87 -> 135 deg).
 """
 
@@ -231,7 +231,7 @@ def pitch_damping_parts(p: dict[str, Any], d: Design) -> dict[str, np.ndarray]:
 
 
 def pitch_damping_per_rad(p: dict[str, Any], d: Design) -> np.ndarray:
-    """The damping table: ``Cmq + Cm_alpha_dot`` over Mach (:func:`pitch_damping_parts`)."""
+    """The damping table: ``Cmq + Cm_alpha_dot`` over Mach (``pitch_damping_parts``)."""
     parts = pitch_damping_parts(p, d)
     return parts["cmq_per_rad"] + parts["cm_alpha_dot_per_rad"]
 

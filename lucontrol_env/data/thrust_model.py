@@ -54,7 +54,7 @@ class ThrustDeck:
     Attributes:
         mach: Mach grid.
         altitude_ft: Altitude grid, ft.
-        thrust_lbf: Per power setting (:data:`POWERS`), thrust of one engine, shape
+        thrust_lbf: Per power setting (``POWERS``), thrust of one engine, shape
             ``(len(mach), len(altitude_ft))``, lbf.
         source: Citation.
     """

@@ -3,13 +3,13 @@
 The first command on a fresh compile cache compiles the env's step, the start of a flight and the
 policy's kernels (Lu's laws), one after the other: Numba compiles under one global lock per
 process, so a process never compiles two things at once. They are independent, so with two or
-more CPUs :func:`compile_for_flight` starts a second process that makes the same env and compiles
+more CPUs ``compile_for_flight`` starts a second process that makes the same env and compiles
 its step (the largest part) into the shared on-disk cache, while the caller compiles the policy
 (``policy.compile_kernels()``) and the start of a flight; then it waits for the second process and
 loads the step from the cache. Each function is still compiled once, by one of the two processes,
 and nothing is flown: the flight that follows is the same machine code's.
 
-It starts only in the process that created the compile cache (:func:`lucontrol_env._numba_cache.first_run`)
+It starts only in the process that created the compile cache (``lucontrol_env._numba_cache.first_run``)
 and only with more than one CPU; ``LUCONTROL_COMPILE_AHEAD=0`` turns it off and ``=1`` starts it on
 any cache (the second process then loads the step from the cache: a test of the path). If the second process
 fails for any reason, the caller compiles the step itself when it first steps, as without this
@@ -49,7 +49,7 @@ def _cpus() -> int:
 
 
 class BackgroundCompile:
-    """The second process compiling an env's flight core, or nothing (:attr:`started` false).
+    """The second process compiling an env's flight core, or nothing (``started`` false).
 
     A context manager: leaving it stops the process if it is still running.
     """

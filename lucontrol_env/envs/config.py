@@ -1,9 +1,9 @@
-"""The one owner of every environment parameter: :class:`FlightConfig`, built and checked once.
+"""The one owner of every environment parameter: ``FlightConfig``, built and checked once.
 
-The single environment and the vector environment both take a :class:`FlightConfig` (the vector
-env's lanes all fly one); a new parameter is one field here, its check in :meth:`FlightConfig.build`,
-and, if the compiled step needs it, one field of :class:`~lucontrol_env.sim.core.FlightSetup`.
-:meth:`FlightConfig.draw_episode` picks one episode's perturbation, wind and aero scale (the
+The single environment and the vector environment both take a ``FlightConfig`` (the vector
+env's lanes all fly one); a new parameter is one field here, its check in ``FlightConfig.build``,
+and, if the compiled step needs it, one field of ``FlightSetup``.
+``FlightConfig.draw_episode`` picks one episode's perturbation, wind and aero scale (the
 randomisation, then the reset options), for one env or for each lane of a vector env.
 """
 
@@ -169,7 +169,7 @@ def _positive_or_zero(value: float | None, name: str) -> float:
 
 @dataclass(frozen=True)
 class FlightConfig:
-    """Everything one environment flies, checked (build it with :meth:`build`).
+    """Everything one environment flies, checked (build it with ``build``).
 
     Attributes:
         reference: The reference trajectory (and nominal initial state).

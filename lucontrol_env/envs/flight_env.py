@@ -36,32 +36,32 @@ _BOUND_KEYS = ("_table_array", "_flights", "_all_obs", "_values", "_obs")
 class LuFlightEnv(gym.Env):
     """Longitudinal flight of the HPA-class fighter along a reference trajectory.
 
-    See the README and :mod:`lucontrol_env.sim.observation` / :mod:`lucontrol_env.sim.kernel` for
+    See the README and ``lucontrol_env.sim.observation`` / ``lucontrol_env.sim.kernel`` for
     the observation layout, the action map and the reward. Subclasses only build the reference.
 
     Args:
         reference: The reference trajectory (and nominal initial state).
         perturbation: Offsets of the initial state, keys ``velocity_fps, alpha_deg, theta_deg,
             q_deg_s, altitude_ft``.
-        wind: ``None``, ``"paper"`` (Eq. 32) or a profile (see :func:`lucontrol_env.model.wind.make_wind`).
+        wind: ``None``, ``"paper"`` (Eq. 32) or a profile (see ``lucontrol_env.model.wind.make_wind``).
             With wind the initial airspeed is the nominal (inertial) speed minus the wind.
         aero_scale: Truth-model factor(s) on CL, CD, Cm (``1.3`` or ``0.7`` for the paper's +-30 %).
         control_dt_s: Control interval (s), in [1e-4, 1] (default
-            :data:`~lucontrol_env.envs.config.DEFAULT_CONTROL_DT_S`); integration sub-steps are at
-            most 0.02 s (:data:`lucontrol_env.model.integrate.MAX_SUBSTEP_S`).
-        randomisation: ``None``, ``"paper"``, or a :class:`RandomisationSpec` drawn at every reset
+            ``DEFAULT_CONTROL_DT_S``); integration sub-steps are at
+            most 0.02 s (``lucontrol_env.model.integrate.MAX_SUBSTEP_S``).
+        randomisation: ``None``, ``"paper"``, or a ``RandomisationSpec`` drawn at every reset
             (an explicit ``reset(options=...)`` overrides it for that episode).
         render_mode: ``None`` or ``"rgb_array"``.
         stabilator_rate_limit_deg_s: Optional rate limit (the original model's 24 deg/s); off by default.
         engine_lag_s: Optional first-order engine time constant; off by default.
         ground_altitude_ft: The ground (ft, Eq. 21 datum); the flight crashes below it. Default
-            :data:`lucontrol_env.sim.kernel.GROUND_ALTITUDE_FT` (-35 ft, the runway under the 35 ft
+            ``lucontrol_env.sim.kernel.GROUND_ALTITUDE_FT`` (-35 ft, the runway under the 35 ft
             screen height); ``None``: no ground, as in the paper's simulation (the flight ends only
-            on leaving the state envelope, :data:`lucontrol_env.model.state.STATE_LOWER`).
+            on leaving the state envelope, ``lucontrol_env.model.state.STATE_LOWER``).
         airframe: Model tables; default the shipped ones.
 
-    All arguments are checked and kept by :class:`~lucontrol_env.envs.config.FlightConfig`
-    (``env.config``); the aircraft flies in a :class:`~lucontrol_env.sim.core.FlightCore` of one
+    All arguments are checked and kept by ``FlightConfig``
+    (``env.config``); the aircraft flies in a ``FlightCore`` of one
     (``env.core``).
     """
 
@@ -150,7 +150,7 @@ class LuFlightEnv(gym.Env):
         self, *, start: bool = True, step: bool = True, action_dtype: Any = np.float32
     ) -> None:
         """Compile the flight core's kernels now, without flying or changing the env: the start
-        of a flight (:meth:`reset`'s) and the step for actions of ``action_dtype`` (float32, the
+        of a flight (``reset``'s) and the step for actions of ``action_dtype`` (float32, the
         policies' and SB3's, or float64: each has its own specialisation)."""
         if start:
             self.core.compile_start()

@@ -53,7 +53,7 @@ class FlightRecord:
 def fly(
     env: Any, policy: Policy, *, seed: int | None = 0, options: dict | None = None
 ) -> FlightRecord:
-    """Fly one episode of ``env`` (a :class:`~lucontrol_env.envs.LuFlightEnv`, possibly wrapped).
+    """Fly one episode of ``env`` (a ``LuFlightEnv``, possibly wrapped).
 
     Args:
         env: The environment.
@@ -62,7 +62,7 @@ def fly(
         options: Reset options (perturbation, wind, aero_scale).
 
     Returns:
-        The :class:`FlightRecord`; ``metrics`` are the env's end-of-episode metrics.
+        The ``FlightRecord``; ``metrics`` are the env's end-of-episode metrics.
     """
     base = env.unwrapped
     obs, _ = env.reset(seed=seed, options=options)

@@ -1,10 +1,10 @@
-"""Stable-Baselines3 on the batched environment: a ``VecEnv`` over :class:`LuVectorEnv`.
+"""Stable-Baselines3 on the batched environment: a ``VecEnv`` over ``LuVectorEnv``.
 
 SB3's algorithms talk to a ``VecEnv``: ``reset() -> obs``, ``step(actions) -> (obs, rewards,
 dones, infos)`` with a list of one info dict per environment, an environment that ends reset in
 the same call, its last observation in ``infos[i]["terminal_observation"]`` and
 ``infos[i]["TimeLimit.truncated"]`` telling a time limit from a real termination (as
-``DummyVecEnv`` does). :class:`LuSB3VecEnv` gives exactly that over one :class:`LuVectorEnv` run
+``DummyVecEnv`` does). ``LuSB3VecEnv`` gives exactly that over one ``LuVectorEnv`` run
 in ``SAME_STEP`` autoreset mode, so a whole rollout step of N aircraft is one compiled call.
 
 At episode end ``infos[i]`` also holds the single env's ``episode_metrics`` and
@@ -36,14 +36,14 @@ from lucontrol_env.envs.vector_env import LuVectorEnv, make_vector_env
 
 
 class LuSB3VecEnv(VecEnv):
-    """SB3 ``VecEnv`` view of a :class:`LuVectorEnv` created with ``autoreset_mode="SameStep"``.
+    """SB3 ``VecEnv`` view of a ``LuVectorEnv`` created with ``autoreset_mode="SameStep"``.
 
     Args:
         venv: The batched environment.
         monitor: Add SB3's ``episode`` record (return, length, wall time) at every episode end.
 
     Attributes shared by all environments (``get_attr``, ``set_attr``, ``env_method``) are those
-    of the vector environment, or else of its :class:`~lucontrol_env.envs.config.FlightConfig`.
+    of the vector environment, or else of its ``FlightConfig``.
 
     Raises:
         ValueError: If ``venv`` is not a ``LuVectorEnv`` in ``SAME_STEP`` mode.
@@ -89,7 +89,7 @@ class LuSB3VecEnv(VecEnv):
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
-        """Store the actions for :meth:`step_wait`."""
+        """Store the actions for ``step_wait``."""
         self._actions = np.asarray(actions)
 
     def step_wait(self) -> VecEnvStepReturn:
@@ -177,7 +177,7 @@ def make_sb3_vec_env(
         env_id: A registered Lu id.
         n_envs: Number of environments.
         seed: Seed of the first reset (environment i gets ``seed + i``), or ``None``.
-        monitor: Add SB3's ``episode`` records (see :class:`LuSB3VecEnv`).
+        monitor: Add SB3's ``episode`` records (see ``LuSB3VecEnv``).
         **kwargs: Arguments of the single environment (and ``n_threads``; ``step_info``, default
             ``False``: the adapter's infos carry only what SB3 reads, the episode ends).
     """

@@ -1,4 +1,4 @@
-"""The task environments: each builds its reference and hands it to :class:`LuFlightEnv`."""
+"""The task environments: each builds its reference and hands it to ``LuFlightEnv``."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ __all__ = ["CHALLENGE_TASKS", "LuChallengeEnv", "LuClimbEnv", "LuPointToPointEnv
 
 
 def _scenario_options() -> tuple[str, ...]:
-    """Keyword arguments every task env passes on to :class:`LuFlightEnv` (all but the reference)."""
+    """Keyword arguments every task env passes on to ``LuFlightEnv`` (all but the reference)."""
     params = inspect.signature(FlightConfig.build).parameters
     return tuple(name for name in params if name not in ("cls", "reference"))
 
@@ -34,7 +34,7 @@ class UnknownArgumentError(TypeError, ValueError):
 def _check_options(
     env_name: str, kwargs: dict[str, Any], task_args: tuple[str, ...] = ()
 ) -> Airframe:
-    """Refuse unknown keyword arguments (:class:`UnknownArgumentError` listing the allowed ones);
+    """Refuse unknown keyword arguments (``UnknownArgumentError`` listing the allowed ones);
     return the airframe."""
     allowed = _scenario_options()
     unknown = sorted(set(kwargs) - set(allowed))
@@ -63,7 +63,7 @@ class LuPointToPointEnv(LuFlightEnv):
         hf_ft, machf: Target.
         tau_h_s, tau_v_s, tau_theta_s: Eq. 37 time constants (0 for a constant reference).
         duration_s: Episode length.
-        **kwargs: Scenario options of :class:`LuFlightEnv` (perturbation, wind, aero_scale, ...).
+        **kwargs: Scenario options of ``LuFlightEnv`` (perturbation, wind, aero_scale, ...).
     """
 
     def __init__(

@@ -1,11 +1,11 @@
 """The natively batched vector environment: N aircraft held as arrays, stepped in one compiled call.
 
-:class:`LuVectorEnv` is a :class:`gymnasium.vector.VectorEnv` over N aircraft flying one
-:class:`~lucontrol_env.envs.config.FlightConfig`. Each step is one compiled call of the flight core,
-which runs :func:`lucontrol_env.sim.kernel.env_step` for every aircraft (on several threads when
+``LuVectorEnv`` is a ``gymnasium.vector.VectorEnv`` over N aircraft flying one
+``FlightConfig``. Each step is one compiled call of the flight core,
+which runs ``lucontrol_env.sim.kernel.env_step`` for every aircraft (on several threads when
 that is faster); that is the single environment's step, so with the same seeds and actions the N
 trajectories are bit for bit those of N single environments. Tables and reference are shared; each
-environment owns a few hundred bytes (:meth:`LuVectorEnv.memory_per_env_bytes`).
+environment owns a few hundred bytes (``LuVectorEnv.memory_per_env_bytes``).
 
 Autoreset follows Gymnasium 1.x (``metadata["autoreset_mode"]``):
 
@@ -32,7 +32,7 @@ environment 0 as the single env draws itself.
 
 Create one with ``gym.make_vec(ENV_ID, num_envs=N, vectorization_mode="vector_entry_point")`` or
 directly, ``LuVectorEnv(FlightConfig.build(reference, ...), num_envs=N)``. The aircraft fly in a
-:class:`~lucontrol_env.sim.core.FlightCore` of N (``venv.core``), the single env's core with N lanes.
+``FlightCore`` of N (``venv.core``), the single env's core with N lanes.
 """
 
 from __future__ import annotations
@@ -90,7 +90,7 @@ STEPPED_ROW = STEP_OUT.offset("stepped") - N_STEP_VALUES
 
 
 class LuVectorEnv(VectorEnv):
-    """N aircraft flying one :class:`~lucontrol_env.envs.config.FlightConfig`, stepped in one
+    """N aircraft flying one ``FlightConfig``, stepped in one
     compiled call.
 
     Args:
@@ -316,7 +316,7 @@ class LuVectorEnv(VectorEnv):
 
     def render(self) -> np.ndarray | None:  # type: ignore[override]
         """With ``render_mode="rgb_array"``: environment 0's frame (its current episode, drawn as
-        :meth:`LuFlightEnv.render` draws it), an RGB array (320, 480, 3); else ``None``."""
+        ``LuFlightEnv.render`` draws it), an RGB array (320, 480, 3); else ``None``."""
         if self.render_mode != "rgb_array" or not self._started:
             return None
         m = self.core.action_map
@@ -425,7 +425,7 @@ _POINT_TO_POINT_KEYS = (
 
 
 def make_vector_env(num_envs: int = 1, *, env_id: str | None = None, **kwargs: Any) -> LuVectorEnv:
-    """A :class:`LuVectorEnv` of ``num_envs`` copies of a registered Lu environment.
+    """A ``LuVectorEnv`` of ``num_envs`` copies of a registered Lu environment.
 
     Args:
         num_envs: Number of environments N.
@@ -433,7 +433,7 @@ def make_vector_env(num_envs: int = 1, *, env_id: str | None = None, **kwargs: A
             arguments: ``task`` names a Challenge, point-to-point arguments a point-to-point task.
         **kwargs: The single environment's arguments (as for ``gym.make(env_id, ...)``), and
             ``autoreset_mode``, ``step_info``, ``n_threads``, ``max_episode_steps`` of
-            :class:`LuVectorEnv`.
+            ``LuVectorEnv``.
 
     Raises:
         ValueError: On an unknown id or argument, or when the id cannot be told from the arguments.
@@ -461,15 +461,15 @@ def make_vector_env(num_envs: int = 1, *, env_id: str | None = None, **kwargs: A
 
 
 def make_climb_vector_env(num_envs: int = 1, **kwargs: Any) -> LuVectorEnv:
-    """Vector entry point of ``LuClimb-v0`` (see :func:`make_vector_env`)."""
+    """Vector entry point of ``LuClimb-v0`` (see ``make_vector_env``)."""
     return make_vector_env(num_envs, env_id=CLIMB_ID, **kwargs)
 
 
 def make_point_to_point_vector_env(num_envs: int = 1, **kwargs: Any) -> LuVectorEnv:
-    """Vector entry point of ``LuPointToPoint-v0`` (see :func:`make_vector_env`)."""
+    """Vector entry point of ``LuPointToPoint-v0`` (see ``make_vector_env``)."""
     return make_vector_env(num_envs, env_id=POINT_TO_POINT_ID, **kwargs)
 
 
 def make_challenge_vector_env(num_envs: int = 1, task: int = 1, **kwargs: Any) -> LuVectorEnv:
-    """Vector entry point of ``LuChallenge1-v0`` .. ``LuChallenge3-v0`` (see :func:`make_vector_env`)."""
+    """Vector entry point of ``LuChallenge1-v0`` .. ``LuChallenge3-v0`` (see ``make_vector_env``)."""
     return make_vector_env(num_envs, env_id=challenge_env_id(task), task=task, **kwargs)

@@ -1,4 +1,4 @@
-"""Bookkeeping of :class:`~lucontrol_env.envs.vector_env.LuVectorEnv`: per-environment random
+"""Bookkeeping of ``LuVectorEnv``: per-environment random
 generators, Gymnasium-style vector infos and the checks of its own arguments.
 
 Vector infos follow Gymnasium's convention: a key holds an array over the N environments and
@@ -39,7 +39,7 @@ class GeneratorStates:
         return self.words, self.spare, self.flags
 
     def load(self, i: int, seed: int | None) -> np.random.Generator:
-        """Environment i's generator (reseeded if ``seed`` is given); :meth:`store` it after use."""
+        """Environment i's generator (reseeded if ``seed`` is given); ``store`` it after use."""
         bg = self._generator.bit_generator
         if seed is not None or not self.flags[i] & 1:
             rng, _ = seeding.np_random(None if seed is None else int(seed))

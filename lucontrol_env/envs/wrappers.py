@@ -1,7 +1,7 @@
 """The incremental action map and the ``Lu...Incremental-v0`` ids built with it.
 
-:class:`IncrementalAction` is the action map the shipped agents were trained with; the ids
-``Lu...Incremental-v0`` (:func:`make_incremental_env`) build an env with it, so an agent's own env
+``IncrementalAction`` is the action map the shipped agents were trained with; the ids
+``Lu...Incremental-v0`` (``make_incremental_env``) build an env with it, so an agent's own env
 is ``gym.make(id, control_dt_s=..., increment_gain=...)``.
 """
 
@@ -17,7 +17,7 @@ from lucontrol_env.sim.observation import OBS_SLICES
 
 __all__ = ["INCREMENT_GAIN", "TIME_LIMIT_REASON", "IncrementalAction", "incremental_to_env_action"]
 
-#: Largest change of the env action per step under :class:`IncrementalAction` (full-scale units).
+#: Largest change of the env action per step under ``IncrementalAction`` (full-scale units).
 INCREMENT_GAIN = 0.2
 _PREV = OBS_SLICES["previous_action"]
 
@@ -36,13 +36,13 @@ def incremental_to_env_action(
 
 class IncrementalAction(gym.Wrapper):
     """The agent moves the controls instead of setting them: its action in [-1, 1]^2 is a change of
-    the env action (:func:`incremental_to_env_action`, at most ``gain`` of full scale per step;
+    the env action (``incremental_to_env_action``, at most ``gain`` of full scale per step;
     at the default 0.2: 4 deg of stabilator and 11.5 deg of throttle per step).
 
     Every episode starts at the reference's initial (trim) control, so the zero action holds trim
     and exploration starts from a flyable aircraft, where an absolute action of zero would command
     mid-range throttle (77.5 deg) and accelerate the aircraft away from every reference. A policy
-    trained so needs the same map at inference; :mod:`baselines.sb3_loading` applies it when the
+    trained so needs the same map at inference; ``baselines.sb3_loading`` applies it when the
     model's metadata records ``action_transform``.
 
     Args:
@@ -108,7 +108,7 @@ def make_incremental_env(
     base_id: str, increment_gain: float = INCREMENT_GAIN, **kwargs: Any
 ) -> gym.Env:
     """Entry point of the ``Lu...Incremental-v0`` ids: ``base_id``'s env behind
-    :class:`IncrementalAction` with gain ``increment_gain``.
+    ``IncrementalAction`` with gain ``increment_gain``.
 
     Args:
         base_id: The registered id of the plain env (``LuClimb-v0``, ...).

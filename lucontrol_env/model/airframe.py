@@ -5,7 +5,7 @@ The tables live in ``lucontrol_env/data/airframe_tables.npz`` with a manifest
 builder ``python -m lucontrol_env.data.build_tables`` regenerates both. Loading checks the hash, so a
 corrupted or hand-edited table is refused rather than flown.
 
-Look-ups (all linear interpolation, edge value held beyond each axis, see :mod:`lucontrol_env.model.interp`):
+Look-ups (all linear interpolation, edge value held beyond each axis, see ``lucontrol_env.model.interp``):
 
 * ``CL, CD, Cm = f(alpha, Mach, stabilator)`` (Cm about the centre of gravity, stabilator included);
 * ``Cmq = f(Mach)`` per radian of ``q c / (2 V)``;
@@ -189,7 +189,7 @@ def load_airframe(
         manifest_path: The manifest JSON; default the shipped manifest.
 
     Returns:
-        The frozen :class:`Airframe`.
+        The frozen ``Airframe``.
 
     Raises:
         TableFileError: If a file is missing or unreadable, its hash differs from the manifest, a

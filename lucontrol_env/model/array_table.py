@@ -2,10 +2,10 @@
 
 Numba counts references to every array view it makes; the counts are atomic, so threads sharing
 the tables would fight over them, and passing a dozen arrays into a compiled call costs more than
-a small step computes. :func:`borrow` gives the same array without a reference count;
-:class:`ArrayTable` carries many float64 arrays into a compiled call as one small int64 array of
-``(address, n0, n1, n2)`` rows, turned back into arrays by :func:`view1`, :func:`view2`,
-:func:`view3`. Both are safe while the owners outlive the compiled call, which their users
+a small step computes. ``borrow`` gives the same array without a reference count;
+``ArrayTable`` carries many float64 arrays into a compiled call as one small int64 array of
+``(address, n0, n1, n2)`` rows, turned back into arrays by ``view1``, ``view2``,
+``view3``. Both are safe while the owners outlive the compiled call, which their users
 guarantee: the arrays are arguments of the call, or are held by the ArrayTable the call reads.
 """
 
@@ -63,8 +63,8 @@ _float64_pointer = cast(Callable[[int], Any], _pointer_intrinsic)
 class ArrayTable:
     """Addresses and shapes of float64 arrays a compiled call reads, holding the arrays alive.
 
-    ``table`` is an int64 array of rows ``(address, n0, n1, n2)``; :func:`view1`, :func:`view2`,
-    :func:`view3` turn a row back into an array inside compiled code. Passing one small int64
+    ``table`` is an int64 array of rows ``(address, n0, n1, n2)``; ``view1``, ``view2``,
+    ``view3`` turn a row back into an array inside compiled code. Passing one small int64
     array costs the Python-to-compiled call far less than passing the arrays themselves.
 
     A copy or an unpickled table points at its own (copied) arrays: the addresses are never
@@ -109,17 +109,17 @@ class ArrayTable:
 # specialisation per slot.
 @njit("float64[::1](int64[:, ::1], int64)", cache=True)
 def view1(t: np.ndarray, slot: int) -> np.ndarray:
-    """The 1-D array of an :class:`ArrayTable` slot."""
+    """The 1-D array of an ``ArrayTable`` slot."""
     return carray(_float64_pointer(t[slot, 0]), (t[slot, 1],))
 
 
 @njit("float64[:, ::1](int64[:, ::1], int64)", cache=True)
 def view2(t: np.ndarray, slot: int) -> np.ndarray:
-    """The 2-D array of an :class:`ArrayTable` slot."""
+    """The 2-D array of an ``ArrayTable`` slot."""
     return carray(_float64_pointer(t[slot, 0]), (t[slot, 1], t[slot, 2]))
 
 
 @njit("float64[:, :, ::1](int64[:, ::1], int64)", cache=True)
 def view3(t: np.ndarray, slot: int) -> np.ndarray:
-    """The 3-D array of an :class:`ArrayTable` slot."""
+    """The 3-D array of an ``ArrayTable`` slot."""
     return carray(_float64_pointer(t[slot, 0]), (t[slot, 1], t[slot, 2], t[slot, 3]))

@@ -93,7 +93,7 @@ def state_derivative(
     wind_gradient_per_s: float,
     aero_scale: np.ndarray,
 ) -> np.ndarray:
-    """``x_dot = f(x, u)`` as a new array; see :func:`state_derivative_into`."""
+    """``x_dot = f(x, u)`` as a new array; see ``state_derivative_into``."""
     out = np.empty(6)
     state_derivative_into(m, x, u, wind_fps, wind_gradient_per_s, aero_scale, out)
     return out

@@ -1,7 +1,7 @@
 """The level-flight envelope: maximum and minimum level Mach per altitude, the ceiling.
 
 At each altitude the Mach number is scanned from 0.1 to the top of the aero tables; a Mach number is
-in the envelope when level trim (:func:`lucontrol_env.model.trim.solve_trim`) is feasible there with the
+in the envelope when level trim (``lucontrol_env.model.trim.solve_trim``) is feasible there with the
 throttle at most ``throttle_max_deg`` (full afterburner by default, military power for the dry
 envelope). The boundaries are refined by bisection on trim feasibility; the absolute ceiling is the
 highest altitude with any feasible level trim, refined by bisection (100 ft).

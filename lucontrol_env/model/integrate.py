@@ -9,7 +9,7 @@ hold). Optional actuator models, both off by default as in the paper, act on eac
 
 The wind ``W_x(h)`` and its gradient are evaluated at every Runge-Kutta stage.
 
-The environments use sub-steps of at most :data:`MAX_SUBSTEP_S` = 0.02 s (:func:`substeps_for`),
+The environments use sub-steps of at most ``MAX_SUBSTEP_S`` = 0.02 s (``substeps_for``),
 one per step at their default 0.02 s control interval. At that step the largest eigenvalue
 modulus of the model's Jacobian over the envelope (sea level to 50,000 ft, 300-2,300 ft/s, alpha
 -5..20 deg) is 15.5 1/s, so ``h |lambda|`` <= 0.31 against RK4's stability bound of about 2.8, and
@@ -98,7 +98,7 @@ def advance(
         command: Commanded controls, already within their limits.
         dt_control_s: Control interval.
         n_substeps: RK4 steps per control interval.
-        wind_kind, wind_altitude_ft, wind_fps: Wind option (see :mod:`lucontrol_env.model.wind`).
+        wind_kind, wind_altitude_ft, wind_fps: Wind option (see ``lucontrol_env.model.wind``).
         aero_scale: ``(k_L, k_D, k_m)``.
         stabilator_rate_limit_rad_s: Rate limit; zero or negative for none.
         engine_lag_s: Engine time constant; zero or negative for none.
@@ -134,7 +134,7 @@ def simulate(
         x0: Initial state (6,).
         controls: Commands per control interval, shape (N, 2).
         dt_control_s: Control interval.
-        n_substeps: RK4 steps per interval; the environments' :func:`substeps_for` when ``None``.
+        n_substeps: RK4 steps per interval; the environments' ``substeps_for`` when ``None``.
         aero_scale: ``(k_L, k_D, k_m)``; default nominal.
 
     Returns:

@@ -1,9 +1,9 @@
 """What a result was made with: the package version and the SHA-256 of the airframe tables.
 
 Every result file (reproduction, leaderboard, Monte-Carlo, an agent's metadata) carries
-:func:`model_stamp`; reading one back, :func:`stamp_mismatch` says in one line when it came from
-other tables or another version than the ones installed, and :func:`warn_if_other_model` warns
-with that line (:class:`OtherModelWarning`). The tables' hash names the dynamics: two results
+``model_stamp``; reading one back, ``stamp_mismatch`` says in one line when it came from
+other tables or another version than the ones installed, and ``warn_if_other_model`` warns
+with that line (``OtherModelWarning``). The tables' hash names the dynamics: two results
 with the same hash flew the same aircraft.
 """
 
@@ -50,7 +50,7 @@ def stamp_mismatch(stamp: Mapping[str, Any] | None, what: str) -> str | None:
 
 
 def warn_if_other_model(stamp: Mapping[str, Any] | None, what: str, stacklevel: int = 2) -> bool:
-    """Warn (:class:`OtherModelWarning`) with :func:`stamp_mismatch`'s line; True if it warned."""
+    """Warn (``OtherModelWarning``) with ``stamp_mismatch``'s line; True if it warned."""
     note = stamp_mismatch(stamp, what)
     if note is not None:
         warnings.warn(note, OtherModelWarning, stacklevel=stacklevel + 1)

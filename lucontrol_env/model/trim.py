@@ -15,8 +15,8 @@ When no trim exists within the limits the limit that prevents it is named: ``"th
 ``"stabilator_max"`` (moment cannot be balanced), ``"alpha_attached"`` (the lift peak of the
 tables at that Mach is below the weight).
 
-The level-flight envelope built on it is in :mod:`lucontrol_env.model.envelope`. Linearisation takes central differences of the runtime dynamics
-(:func:`lucontrol_env.model.dynamics.state_derivative`).
+The level-flight envelope built on it is in ``lucontrol_env.model.envelope``. Linearisation takes central differences of the runtime dynamics
+(``lucontrol_env.model.dynamics.state_derivative``).
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ RESIDUAL_TOL = 1e-7
 
 @dataclass(frozen=True)
 class TrimResult:
-    """A level-flight trim point (degrees at this edge; see :meth:`state` for model units).
+    """A level-flight trim point (degrees at this edge; see ``state`` for model units).
 
     Attributes:
         alpha_deg: Angle of attack.
@@ -214,7 +214,7 @@ def solve_trim(
     The stabilator is found from the moment balance at each alpha, alpha from the lift balance
     (both by Brent's method on the runtime aero tables), the throttle by inverting the runtime
     thrust table. The result is checked on the runtime dynamics
-    (:func:`lucontrol_env.model.dynamics.state_derivative`).
+    (``lucontrol_env.model.dynamics.state_derivative``).
 
     Args:
         airframe: The airframe (tables and limits).

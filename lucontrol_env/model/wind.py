@@ -1,6 +1,6 @@
 """Horizontal wind profiles W_x(h) and their altitude gradients, for the truth model only.
 
-Kinds (``kind`` argument of :func:`wind_at`):
+Kinds (``kind`` argument of ``wind_at``):
 
 * ``WIND_NONE`` (0): no wind.
 * ``WIND_PAPER`` (1): Eq. 32, ``W_x = 80 cos(pi h / 10,000)`` ft/s for ``0 <= h <= 25,000`` ft,
@@ -78,10 +78,10 @@ _UNUSED = np.array([0.0, 1.0])
 
 
 def make_wind(spec: None | str | WindProfile | dict | Sequence) -> WindProfile:
-    """Build a :class:`WindProfile` from a user option.
+    """Build a ``WindProfile`` from a user option.
 
     Args:
-        spec: ``None`` (no wind), ``"paper"`` (Eq. 32), a :class:`WindProfile`, a dict
+        spec: ``None`` (no wind), ``"paper"`` (Eq. 32), a ``WindProfile``, a dict
             ``{"altitude_ft": [...], "wind_fps": [...]}``, or a sequence of ``(altitude_ft, wind_fps)``
             pairs. Profiles need at least two ascending, finite altitudes.
 
@@ -120,7 +120,7 @@ def make_wind(spec: None | str | WindProfile | dict | Sequence) -> WindProfile:
 
 
 def _checked_profile(profile: WindProfile) -> WindProfile:
-    """A :class:`WindProfile` built by hand, checked as :func:`make_wind` checks its options: a
+    """A ``WindProfile`` built by hand, checked as ``make_wind`` checks its options: a
     known kind, and for ``WIND_TABLE`` a table that passes the same checks (the same numbers)."""
     kind = profile.kind
     if isinstance(kind, (bool, np.bool_)) or not isinstance(kind, (int, np.integer)) or kind not in (
@@ -138,7 +138,7 @@ def _checked_profile(profile: WindProfile) -> WindProfile:
 
 
 def _table_profile(alt: object, wind: object) -> WindProfile:
-    """A ``WIND_TABLE`` profile of checked altitudes and winds (see :func:`make_wind`)."""
+    """A ``WIND_TABLE`` profile of checked altitudes and winds (see ``make_wind``)."""
     try:
         alt = np.asarray(alt, dtype=float)
         wind = np.asarray(wind, dtype=float)

@@ -5,7 +5,7 @@ Every environment, policy and replay maps between the normalised action and the 
     u = lower + (a + 1) / 2 * (upper - lower),        a = 2 (u - lower) / (upper - lower) - 1
 
 with the actuator limits ``lower``, ``upper`` of the airframe (stabilator -25 / +15 deg, throttle
-20 / 135 deg on the shipped one), read by :meth:`ActionMap.of` and nowhere else. The action is
+20 / 135 deg on the shipped one), read by ``ActionMap.of`` and nowhere else. The action is
 clipped into [-1, 1] before it is mapped (the clipped entries are counted by the environments).
 """
 
@@ -64,7 +64,7 @@ def clip_and_map(
     command: np.ndarray,
     clipped_action: np.ndarray,
 ) -> int:
-    """Compiled :meth:`ActionMap.to_control`: clip ``action`` into [-1, 1] (into
+    """Compiled ``ActionMap.to_control``: clip ``action`` into [-1, 1] (into
     ``clipped_action``), write the controls into ``command``; return how many entries were clipped."""
     n = 0
     for i in range(N_ACTIONS):

@@ -1,9 +1,9 @@
 """The compiled drivers of the flight core: start and step one aircraft or N.
 
-Every driver reads the core's shared arrays through its :class:`ArrayTable` (``t``, slots
-:data:`~lucontrol_env.sim.kernel.SLOT_NAMES`) and works on the flight records (``flights``, one
-row of layout :data:`~lucontrol_env.sim.layout.FLIGHT` per aircraft) and observations (``obs``);
-each aircraft takes :func:`~lucontrol_env.sim.kernel.env_step`, so one aircraft or N fly the same
+Every driver reads the core's shared arrays through its ``ArrayTable`` (``t``, slots
+``SLOT_NAMES``) and works on the flight records (``flights``, one
+row of layout ``FLIGHT`` per aircraft) and observations (``obs``);
+each aircraft takes ``env_step``, so one aircraft or N fly the same
 code and the same numbers.
 """
 
@@ -67,7 +67,7 @@ def step_one(t: np.ndarray, flights: np.ndarray, obs: np.ndarray, action: np.nda
     """Step aircraft 0 with ``action`` (2,), float64 or float32 (converted exactly).
 
     Returns:
-        The status of :func:`env_step`, or ``STATUS_BAD_ACTION`` (nothing changed) if the action
+        The status of ``env_step``, or ``STATUS_BAD_ACTION`` (nothing changed) if the action
         is NaN or infinite.
     """
     if not (np.isfinite(action[0]) and np.isfinite(action[1])):
@@ -128,7 +128,7 @@ def _all_finite(actions: np.ndarray) -> bool:
 
 @njit(cache=True)
 def step_flights(t, flights, obs, actions, values, flags):  # fmt: skip
-    """Step every aircraft (serially); see :func:`step_flights_parallel`."""
+    """Step every aircraft (serially); see ``step_flights_parallel``."""
     if not _all_finite(actions):
         return STATUS_BAD_ACTION
     return _step_range(t, flights, obs, actions, values, flags, 0, flights.shape[0])
@@ -140,7 +140,7 @@ def step_flights_parallel(t, flights, obs, actions, values, flags, n_chunks):  #
 
     Aircraft whose record has ``ended`` set were reset before the call (next-step autoreset): they
     get reward 0, their end flags are cleared and they are not stepped. Every other aircraft takes
-    one :func:`env_step` with its row of ``actions``. Each aircraft's step outputs (layout
+    one ``env_step`` with its row of ``actions``. Each aircraft's step outputs (layout
     ``STEP_OUT``) are also copied into its column of ``values`` and ``flags``, so the caller turns
     them into the step's arrays (one row each) with two copies.
 
@@ -168,7 +168,7 @@ def start_flights(t, flights, obs, indices, offsets, wind_rows, scales, status_o
     For aircraft ``i = indices[j]`` the state is the reference's initial state plus ``offsets[j]``
     with the airspeed lowered by the wind (profile ``wind_rows[j]``) at the initial altitude;
     actuator positions, previous action, metrics, step count, aero scale ``scales[j]`` and wind
-    are set and the observation is written. ``status_out[j]`` is the :func:`flight_status` of the
+    are set and the observation is written. ``status_out[j]`` is the ``flight_status`` of the
     initial state; an aircraft whose status is not OK is left unchanged.
 
     Returns:

@@ -1,12 +1,12 @@
 """The flight core: N >= 1 aircraft flying one configuration, started and stepped in compiled code.
 
-:class:`FlightCore` owns everything the compiled step reads: the airframe's tables, the reference,
-the actuator limits (:class:`~lucontrol_env.sim.action.ActionMap`), the shared parameters
-(:class:`FlightSetup`), the wind profiles in use (:class:`WindTable`), and one flight record per
-aircraft (layout :data:`~lucontrol_env.sim.layout.FLIGHT`) with its observation. The single
+``FlightCore`` owns everything the compiled step reads: the airframe's tables, the reference,
+the actuator limits (``ActionMap``), the shared parameters
+(``FlightSetup``), the wind profiles in use (``WindTable``), and one flight record per
+aircraft (layout ``FLIGHT``) with its observation. The single
 environment is a core with one aircraft (stepped by the compiled
-:func:`~lucontrol_env.sim.batch_kernel.step_one` on the core's arrays: one small call), the vector
-environment the same core with N (:meth:`FlightCore.step`); neither reads the other.
+``step_one`` on the core's arrays: one small call), the vector
+environment the same core with N (``FlightCore.step``); neither reads the other.
 """
 
 from __future__ import annotations
@@ -81,7 +81,7 @@ WIND_NAMES = {WIND_NONE: "none", WIND_PAPER: "paper", WIND_TABLE: "profile"}
 
 
 class Reference(Protocol):
-    """What the core reads of a reference (:class:`lucontrol_env.tasks.references.Reference`):
+    """What the core reads of a reference (``lucontrol_env.tasks.references.Reference``):
     ``s``, ``s_dot``, ``s_ddot`` (K, 6) sampled every ``dt_s``, the mask of defined entries, the
     duration, the nominal initial state and controls, and ``at(t) -> (s, s_dot, s_ddot)``."""
 
@@ -132,7 +132,7 @@ class FlightSetup:
 
     @property
     def n_substeps(self) -> int:
-        """Integration sub-steps per control interval (:func:`~lucontrol_env.model.integrate.substeps_for`)."""
+        """Integration sub-steps per control interval (``substeps_for``)."""
         return substeps_for(self.control_dt_s)
 
 
@@ -178,7 +178,7 @@ class WindTable:
 
 
 class FlightCore:
-    """N aircraft flying one reference on one airframe with one :class:`FlightSetup`.
+    """N aircraft flying one reference on one airframe with one ``FlightSetup``.
 
     Args:
         airframe: The model tables and actuator limits.
@@ -188,9 +188,9 @@ class FlightCore:
 
     Attributes:
         flights: One flight record per aircraft, (N, ``FLIGHT_LEN``) float64, fields named by
-            :data:`~lucontrol_env.sim.layout.FLIGHT` (``core.flights[:, FLIGHT.x]`` are the states).
+            ``FLIGHT`` (``core.flights[:, FLIGHT.x]`` are the states).
         obs: The observations, (N, ``OBS_DIM``) float32.
-        table: The :class:`ArrayTable` the compiled calls read.
+        table: The ``ArrayTable`` the compiled calls read.
         action_map: The actuator limits and the action map.
     """
 
@@ -237,7 +237,7 @@ class FlightCore:
         self._bind_winds()
         self.flights = np.zeros((self.num_flights, FLIGHT_LEN))
         self.obs = np.zeros((self.num_flights, OBS_DIM), dtype=np.float32)
-        #: Every aircraft's outputs of the last :meth:`step`, one row per output (layout
+        #: Every aircraft's outputs of the last ``step``, one row per output (layout
         #: ``STEP_OUT``): the numbers (``N_STEP_VALUES``, N) and the flags (``N_STEP_FLAGS``, N).
         self.values = np.zeros((N_STEP_VALUES, self.num_flights))
         self.flags = np.zeros((N_STEP_FLAGS, self.num_flights), dtype=np.bool_)
@@ -269,11 +269,11 @@ class FlightCore:
         Args:
             index: Aircraft indices (k,).
             offsets: Initial-state offsets (k, 6), internal units.
-            wind_rows: Their wind-table rows (k,) (:meth:`wind_row`).
+            wind_rows: Their wind-table rows (k,) (``wind_row``).
             scales: Their aero scales (k, 3).
 
         Returns:
-            The :func:`~lucontrol_env.sim.kernel.flight_status` of each initial state (k,); an
+            The ``flight_status`` of each initial state (k,); an
             aircraft whose status is not OK is left as it was.
         """
         status = np.zeros(len(index), dtype=np.int8)
@@ -286,7 +286,7 @@ class FlightCore:
         return status
 
     def compile_start(self) -> None:
-        """Compile :meth:`start`'s kernel for this core's arrays now, without starting a flight
+        """Compile ``start``'s kernel for this core's arrays now, without starting a flight
         (loaded from the compile cache when it is there)."""
         args = (
             self.table.table, self.flights, self.obs, np.zeros(1, dtype=np.int64),
@@ -305,7 +305,7 @@ class FlightCore:
         each is tracked (a moving average of the call's wall time) and the cheaper one used, the
         other tried again every ``PROBE_EVERY`` calls.
 
-        Each aircraft's step outputs are in its column of :attr:`values` and :attr:`flags`
+        Each aircraft's step outputs are in its column of ``values`` and ``flags``
         afterwards.
 
         Returns:

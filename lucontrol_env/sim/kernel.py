@@ -3,7 +3,7 @@
 One call maps the action to controls, integrates one control interval, reads the reference,
 updates the episode metrics, checks termination and writes the observation.
 
-Action map: :mod:`lucontrol_env.sim.action` (``a`` in [-1, 1], clipped first).
+Action map: ``lucontrol_env.sim.action`` (``a`` in [-1, 1], clipped first).
 
 Reward per step (terms also returned separately):
 
@@ -13,14 +13,14 @@ Reward per step (terms also returned separately):
 
 Every tracking term lies in (0, 1], so surviving always pays and crashing early never does.
 
-Metrics: :data:`lucontrol_env.sim.layout.METRICS` (E_max, the integral of |e_h| dt, the largest Mach
+Metrics: ``lucontrol_env.sim.layout.METRICS`` (E_max, the integral of |e_h| dt, the largest Mach
 error, time flown, the previous |e_h| for the trapezoid rule, the clipped-action count).
 
-:func:`env_step` is the one per-aircraft step, on a few records: the model's tables, the reference
-(:class:`ReferenceArrays`), the wind (:class:`WindArrays`), the shared parameters and the aircraft's
-flight record (named layouts in :mod:`lucontrol_env.sim.layout`). Its drivers in
-:mod:`lucontrol_env.sim.batch_kernel` step one aircraft or N; they read the shared arrays through
-an :class:`~lucontrol_env.model.array_table.ArrayTable` (named slots, :data:`SLOT_NAMES`) and work on
+``env_step`` is the one per-aircraft step, on a few records: the model's tables, the reference
+(``ReferenceArrays``), the wind (``WindArrays``), the shared parameters and the aircraft's
+flight record (named layouts in ``lucontrol_env.sim.layout``). Its drivers in
+``lucontrol_env.sim.batch_kernel`` step one aircraft or N; they read the shared arrays through
+an ``ArrayTable`` (named slots, ``SLOT_NAMES``) and work on
 views without reference counts, which keeps the Python call cheap and lets several threads share
 the tables without contending for their reference counts.
 """
@@ -91,7 +91,7 @@ from lucontrol_env.sim.layout import (
 # functions inlined (Numba ``inline="always"``) into each right-hand-side evaluation and those
 # into the Runge-Kutta step; the reference look-up and the observation encoder are inlined into
 # env_step. Same code, same operations in the same order: the numbers are bit-identical to
-# :func:`lucontrol_env.model.integrate.advance` (a test checks), about twice as fast.
+# ``lucontrol_env.model.integrate.advance`` (a test checks), about twice as fast.
 
 
 def recompiled(function: Any, inline: str, **callees: Any) -> Any:
@@ -154,9 +154,9 @@ def _flat_integrator() -> tuple[Any, dict[str, tuple[Any, dict[str, Any]]]]:
 
 
 _FLAT, FLAT_PLAN = _flat_integrator()
-#: :func:`lucontrol_env.model.integrate.advance`, compiled flat (same arguments, same numbers).
+#: ``lucontrol_env.model.integrate.advance``, compiled flat (same arguments, same numbers).
 advance = _FLAT["advance"]
-#: :func:`lucontrol_env.model.integrate.rk4_step`, compiled flat (one RK4 step of the nominal dynamics).
+#: ``lucontrol_env.model.integrate.rk4_step``, compiled flat (one RK4 step of the nominal dynamics).
 FLAT_RK4_STEP = _FLAT["rk4_step"]
 speed_of_sound_fps = _FLAT["speed_of_sound_fps"]
 reference_at = _FLAT["reference_at"]
@@ -170,7 +170,7 @@ STATUS_OK, STATUS_CRASH, STATUS_DEPARTURE, STATUS_MACH, STATUS_NONFINITE = range
 #: Envs take another ground, or none, through ``ground_altitude_ft`` (``PARAM_GROUND``; no ground
 #: is stored as -inf, and the flight then ends only on leaving the state envelope).
 GROUND_ALTITUDE_FT = -35.0
-#: Returned by the drivers (never by :func:`env_step`) when an action is NaN or infinite.
+#: Returned by the drivers (never by ``env_step``) when an action is NaN or infinite.
 STATUS_BAD_ACTION = -1
 STATUS_REASONS = {
     STATUS_OK: "",
@@ -198,7 +198,7 @@ class ReferenceArrays(NamedTuple):
 
 
 class WindArrays(NamedTuple):
-    """One wind profile as the compiled step reads it (see :mod:`lucontrol_env.model.wind`)."""
+    """One wind profile as the compiled step reads it (see ``lucontrol_env.model.wind``)."""
 
     kind: int
     altitude_ft: np.ndarray
@@ -226,7 +226,7 @@ def flight_status(m: ModelArrays, x: np.ndarray, ground_ft: float) -> int:
 def update_metrics(
     x: np.ndarray, s: np.ndarray, mask: np.ndarray, t_s: float, dt_s: float, metrics: np.ndarray
 ) -> tuple[float, float, float]:
-    """Update the episode metrics (layout :data:`~lucontrol_env.sim.layout.METRICS`) with the
+    """Update the episode metrics (layout ``METRICS``) with the
     state at time ``t_s``; return ``(e_h, e_theta, e_V)``."""
     e_h = (x[IH] - s[IH]) * mask[IH]
     e_th = (x[ITHETA] - s[ITHETA]) * mask[ITHETA]
@@ -263,9 +263,9 @@ def env_step(
         m: The model's tables.
         ref: The reference.
         wind: The flight's wind profile.
-        lower, upper: Actuator limits (:mod:`lucontrol_env.sim.action`).
-        params: The shared parameters (layout :data:`~lucontrol_env.sim.layout.PARAMS`).
-        flight: The aircraft's record (layout :data:`~lucontrol_env.sim.layout.FLIGHT`).
+        lower, upper: Actuator limits (``lucontrol_env.sim.action``).
+        params: The shared parameters (layout ``PARAMS``).
+        flight: The aircraft's record (layout ``FLIGHT``).
         action: The raw action (2,), float64.
         obs: Observation output (float32, ``OBS_DIM``).
         work: Scratch (5, 6).
@@ -324,7 +324,7 @@ def env_step(
 @njit(cache=True, inline="always")
 def write_step_outputs(flight: np.ndarray, dt_s: float, stepped: bool) -> None:
     """Fill the record's step outputs after the reward terms and end flags (layout
-    :data:`~lucontrol_env.sim.layout.STEP_OUT`): the episode time ``steps * dt_s``, E_max,
+    ``STEP_OUT``): the episode time ``steps * dt_s``, E_max,
     ``E_bar = integral |e_h| dt / t_flown`` (0 before the first step), the clipped-action count and
     the flags stepped, crashed and departed, from the metrics and the status."""
     metrics = flight[FLIGHT_METRICS : FLIGHT_METRICS + N_METRICS]
@@ -365,7 +365,7 @@ INITIAL_X, INITIAL_ACTUATOR, INITIAL_PREVIOUS, INITIAL_LEN = 0, 6, 8, 10
 
 @njit(cache=True)
 def model_from_table(t: np.ndarray) -> ModelArrays:
-    """The :class:`ModelArrays` whose arrays are the table's (reference-count-free) views."""
+    """The ``ModelArrays`` whose arrays are the table's (reference-count-free) views."""
     sc = view1(t, SLOT_MODEL_SCALARS)
     return ModelArrays(
         view1(t, 0), view1(t, 1), view1(t, 2), view3(t, 3), view3(t, 4), view3(t, 5),
@@ -410,10 +410,10 @@ def wind_row(w: WindTableArrays, k: int) -> WindArrays:
 
 @njit(cache=True)
 def env_step_on_table(t, flight, action, obs, work):  # fmt: skip
-    """:func:`env_step` of one aircraft on the arrays of a flight core's table ``t`` (its model,
+    """``env_step`` of one aircraft on the arrays of a flight core's table ``t`` (its model,
     reference, wind profile ``flight[FLIGHT_WIND]``, limits and parameters), with scratch ``work``.
 
-    The drivers call this, not :func:`env_step` itself: it is compiled once with the step inlined,
+    The drivers call this, not ``env_step`` itself: it is compiled once with the step inlined,
     and its few arguments keep each aircraft's call cheap.
     """
     return env_step(

@@ -1,17 +1,17 @@
 """The named layouts of the flight core's float64 records.
 
 Compiled code reads records by offset; the offsets are derived here, once, from the field lists,
-and every reader uses the names. A :class:`Layout` gives each field its slice
+and every reader uses the names. A ``Layout`` gives each field its slice
 (``FLIGHT.x`` is ``slice(0, 6)``); the module constants (``FLIGHT_X`` ...) are the same offsets as
 plain integers, which Numba freezes into the compiled step.
 
-* :data:`FLIGHT`: one aircraft's row of :attr:`~lucontrol_env.sim.core.FlightCore.flights`: its
-  state, actuator positions, previous (clipped) action, episode metrics (:data:`METRICS`), aero
+* ``FLIGHT``: one aircraft's row of ``flights``: its
+  state, actuator positions, previous (clipped) action, episode metrics (``METRICS``), aero
   scale, step count, wind-profile row, termination status, the step's outputs
-  (:data:`STEP_OUT`: reward terms, running metrics, end flags) and the ended flag.
-* :data:`STEP_OUT`: what one step reports, inside a flight row.
-* :data:`METRICS`: the episode metrics inside a flight row.
-* :data:`PARAMS`: the parameters every aircraft of one core shares.
+  (``STEP_OUT``: reward terms, running metrics, end flags) and the ended flag.
+* ``STEP_OUT``: what one step reports, inside a flight row.
+* ``METRICS``: the episode metrics inside a flight row.
+* ``PARAMS``: the parameters every aircraft of one core shares.
 """
 
 from __future__ import annotations
@@ -77,7 +77,7 @@ STEP_OUT = Layout(
      ("e_bar_ft", 1), ("clipped", 1), ("terminated", 1), ("truncated", 1), ("stepped", 1),
      ("crashed", 1), ("departed", 1)]
 )  # fmt: skip
-#: The leading fields of :data:`STEP_OUT` that are numbers; the rest are flags.
+#: The leading fields of ``STEP_OUT`` that are numbers; the rest are flags.
 N_STEP_VALUES = STEP_OUT.offset("terminated")
 N_STEP_FLAGS = STEP_OUT.size - N_STEP_VALUES
 

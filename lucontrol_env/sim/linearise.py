@@ -1,8 +1,8 @@
 """Discrete-time linearisation of the nominal model along a control sequence (compiled).
 
 For a sequence of intervals ``k = 0 .. N-1`` of lengths ``h_k``, each flown with the control
-``u_k`` held and ``n_k`` RK4 sub-steps (:func:`lucontrol_env.model.integrate.rk4_step` compiled flat as the
-environments fly it, :mod:`lucontrol_env.sim.kernel`, nominal model: no wind, aerodynamic scale 1), the step map
+``u_k`` held and ``n_k`` RK4 sub-steps (``lucontrol_env.model.integrate.rk4_step`` compiled flat as the
+environments fly it, ``lucontrol_env.sim.kernel``, nominal model: no wind, aerodynamic scale 1), the step map
 ``x_{k+1} = Phi_k(x_k, u_k)`` and its Jacobians
 
     A_k = d Phi_k / d x (x_k, u_k),      B_k = d Phi_k / d u (x_k, u_k)
@@ -52,7 +52,7 @@ def propagate_with_jacobians(m: ModelArrays, x0: np.ndarray, controls: np.ndarra
                              durations_s: np.ndarray, substeps: np.ndarray, eps_x: np.ndarray,
                              eps_u: np.ndarray, states: np.ndarray, a: np.ndarray,
                              b: np.ndarray) -> None:  # fmt: skip
-    """:func:`propagate`, and ``a[k] = A_k`` (6, 6), ``b[k] = B_k`` (6, 2) along it."""
+    """``propagate``, and ``a[k] = A_k`` (6, 6), ``b[k] = B_k`` (6, 2) along it."""
     work = np.empty((5, 6))
     plus, minus = np.empty(6), np.empty(6)
     xp, up = np.empty(6), np.empty(2)

@@ -33,7 +33,7 @@ def episode_summary(
     """The metrics reported at episode end (Eq. 23 for E_bar, over the time flown).
 
     Args:
-        metrics: The flight's metrics (layout :data:`~lucontrol_env.sim.layout.METRICS`).
+        metrics: The flight's metrics (layout ``METRICS``).
         status: Its termination status (``STATUS_*``).
         duration_s: The reference's duration (s).
         has_mach_reference: Whether the reference defines a velocity (the Mach error counts).

@@ -15,7 +15,7 @@ Layout (``OBS_SLICES``), every block scaled to order one:
 | 39 | progress t / duration | - |
 
 The tracking error is formed in float64 before rounding to float32, so small errors keep their
-precision. :func:`decode_observation` inverts the scaling (works on any leading batch shape).
+precision. ``decode_observation`` inverts the scaling (works on any leading batch shape).
 """
 
 from __future__ import annotations
@@ -125,7 +125,7 @@ def as_observation_batch(
 
 
 def decode_observation(obs: np.ndarray) -> DecodedObservation:
-    """Undo the scaling of :func:`encode_into`.
+    """Undo the scaling of ``encode_into``.
 
     Args:
         obs: Observation(s), shape (..., OBS_DIM).

@@ -1,11 +1,11 @@
 """The one table of tasks: every environment id, what it flies, and what controllers need of it.
 
-A row (:class:`TaskSpec`) names the id, the environment class that builds the task, its keyword
+A row (``TaskSpec``) names the id, the environment class that builds the task, its keyword
 arguments, and the variables the paper's controllers track on it (Sec. V: altitude and pitch on
 the climb; Sec. VI: altitude, velocity and pitch on the Eq. 37 tasks). Registration, the command
 line, the controllers and the benchmarks read this table; nothing else spells an id.
 
-Ids carry a version (``-v0``; the history is in :mod:`lucontrol_env.registration`): airframe v1
+Ids carry a version (``-v0``; the history is in ``lucontrol_env.registration``): airframe v1
 changed the dynamics under the unreleased ``-v0`` ids, and from the first release on a change of
 the dynamics bumps every id.
 
@@ -32,7 +32,7 @@ class TaskSpec:
     Attributes:
         env_id: Gymnasium id, ``<Name>-v<version>``.
         kind: ``"climb"``, ``"challenge"`` or ``"point_to_point"``.
-        env_class: Name of the class in :mod:`lucontrol_env.envs` that builds it.
+        env_class: Name of the class in ``lucontrol_env.envs`` that builds it.
         kwargs: Keyword arguments of that class for this id.
         controlled: State symbols Lu's controllers track on it.
         challenge_task: The paper's Challenge task number (1-3), or ``None``.

@@ -1,7 +1,7 @@
 """The shipped minimum-time-climb reference: building it consistent with the run-time model,
 saving it with a hash manifest, and loading it.
 
-Why a build step. The optimiser (:mod:`lucontrol_env.trajopt.climb`) works on a smooth surrogate
+Why a build step. The optimiser (``lucontrol_env.trajopt.climb``) works on a smooth surrogate
 of the tables, so its optimal controls, replayed on the run-time (linear-interpolation) model,
 would drift off its states. The paper's claim that a Lu controller tracks the reference exactly
 from zero initial error needs a reference that *is* a trajectory of the run-time model. So the
@@ -104,7 +104,7 @@ def build_climb_reference(
     gain_interval_s: float = 0.5,
     metadata: dict[str, Any] | None = None,
 ) -> Reference:
-    """Fly the run-time model along an optimal path and tabulate the result as a :class:`Reference`.
+    """Fly the run-time model along an optimal path and tabulate the result as a ``Reference``.
 
     Args:
         time_s: Optimiser sample times (ascending), from 0 to the final time.
@@ -237,7 +237,7 @@ def load_climb_reference(
     Args:
         path: The ``.npz``; default the shipped reference.
         manifest_path: Its manifest; default ``path`` with the suffix ``.json`` (as saved by
-            :func:`save_climb_reference`).
+            ``save_climb_reference``).
 
     Raises:
         TableFileError: Missing or unreadable file, hash mismatch, other format version, missing

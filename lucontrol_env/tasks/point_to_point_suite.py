@@ -16,7 +16,7 @@ what the aircraft can follow (the oracle says which); pitch runs trim to trim wi
 between 60 and 120 s.
 
 The draw depends on the seed and, through the trim check, on the tables; the stored bounds
-(:data:`BOUNDS_FILE`) record both.
+(``BOUNDS_FILE``) record both.
 """
 
 from __future__ import annotations
@@ -116,7 +116,7 @@ def point_to_point_tasks(n: int = DEFAULT_SIZE, seed: int = DEFAULT_SEED) -> lis
 
 
 def point_to_point_cases(n: int = DEFAULT_SIZE, seed: int = DEFAULT_SEED) -> list[Case]:
-    """The suite as :class:`~lucontrol_env.tasks.suites.Case` objects (nominal start)."""
+    """The suite as ``Case`` objects (nominal start)."""
     return [
         Case(POINT_TO_POINT_ENV_ID, t["name"], env_args=dict(t["env_args"]))
         for t in point_to_point_tasks(n, seed)

@@ -7,11 +7,11 @@ which components are defined (only those can be tracked; the others carry zeros 
 
 Two families:
 
-* :func:`point_to_point_reference` - Eq. 37, ``y*(t) = (y0 - yf) exp(-t / tau) + yf`` for altitude,
+* ``point_to_point_reference`` - Eq. 37, ``y*(t) = (y0 - yf) exp(-t / tau) + yf`` for altitude,
   velocity and pitch (``q* = theta*_dot``), sampled from the closed-form derivatives
   ``y*_dot = -(y0 - yf) exp(-t/tau) / tau`` and ``y*_ddot = (y0 - yf) exp(-t/tau) / tau^2``;
-* :func:`climb_reference` - the minimum-time climb to 50,000 ft shipped as data (all six states and
-  the optimal controls u*(t)), see :mod:`lucontrol_env.tasks.climb_data`.
+* ``climb_reference`` - the minimum-time climb to 50,000 ft shipped as data (all six states and
+  the optimal controls u*(t)), see ``lucontrol_env.tasks.climb_data``.
 """
 
 from __future__ import annotations

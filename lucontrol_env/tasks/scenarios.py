@@ -61,7 +61,7 @@ def parse_perturbation(spec: None | Perturbation | Mapping[str, float]) -> Pertu
     """Validate a perturbation option.
 
     Args:
-        spec: ``None``, a :class:`Perturbation`, or a mapping with keys from ``PERTURBATION_KEYS``.
+        spec: ``None``, a ``Perturbation``, or a mapping with keys from ``PERTURBATION_KEYS``.
 
     Raises:
         ValueError: Unknown key, non-finite value, or magnitude beyond the allowed range.

@@ -1,6 +1,6 @@
 """Named scenario suites: the paper's test cases as data, and a Monte-Carlo generator.
 
-A :class:`Case` is one flight: an env id plus the truth-model options (initial-state perturbation,
+A ``Case`` is one flight: an env id plus the truth-model options (initial-state perturbation,
 wind, aerodynamic scale). Suites (``SUITES``):
 
 * ``table1`` - the paper's Table 1 initial-state perturbations on ``LuClimb-v0`` (controllers I, II);
@@ -8,8 +8,8 @@ wind, aerodynamic scale). Suites (``SUITES``):
 * ``robustness`` - Sec. V: the wind of Eq. 32, aero +30 %, aero -30 % (nominal initial state);
 * ``challenge`` - the three Eq. 37 tasks ``LuChallenge1-3-v0``, nominal.
 
-:func:`monte_carlo` gives the flights of the Monte-Carlo study (``lucontrol montecarlo``) as cases:
-the paper's randomisation (:data:`lucontrol_env.tasks.scenarios.PAPER_RANDOMISATION`: V +-80 ft/s,
+``monte_carlo`` gives the flights of the Monte-Carlo study (``lucontrol montecarlo``) as cases:
+the paper's randomisation (``lucontrol_env.tasks.scenarios.PAPER_RANDOMISATION``: V +-80 ft/s,
 alpha and theta +-5 deg, q +-8 deg/s, h 0..1000 ft, the wind with probability 1/2, one aero factor
 in [0.7, 1.3]) drawn with each flight's own seed.
 """
@@ -39,7 +39,7 @@ class Case:
     Attributes:
         env_id: Gymnasium id.
         name: Short label (the paper's wording, e.g. ``"+80 ft/s V0"``).
-        perturbation: Initial-state offsets (keys of :data:`lucontrol_env.tasks.scenarios.PERTURBATION_KEYS`,
+        perturbation: Initial-state offsets (keys of ``lucontrol_env.tasks.scenarios.PERTURBATION_KEYS``,
             display units: ft/s, deg, deg/s, ft).
         wind: ``None`` or ``"paper"`` (Eq. 32).
         aero_scale: Truth-model factor on CL, CD and Cm together.
@@ -140,9 +140,9 @@ def suite(name: str) -> tuple[Case, ...]:
 def monte_carlo(n: int, seed: int = 0, env_id: str = CLIMB_ENV_ID) -> list[Case]:
     """The first ``n`` flights of the Monte-Carlo study with ``seed``, as cases.
 
-    One definition with ``lucontrol montecarlo`` (:mod:`benchmarks.monte_carlo`): case i is what
-    an env with ``randomisation="paper"`` (:data:`PAPER_RANDOMISATION`) draws at a reset with
-    flight i's seed (:func:`study_flight_seeds`), so it starts where flight i of
+    One definition with ``lucontrol montecarlo`` (``benchmarks.monte_carlo``): case i is what
+    an env with ``randomisation="paper"`` (``PAPER_RANDOMISATION``) draws at a reset with
+    flight i's seed (``study_flight_seeds``), so it starts where flight i of
     ``lucontrol montecarlo --seed SEED`` starts. The same ``(n, seed)`` always gives the same
     cases, and the first cases of a longer draw are those of a shorter one.
 

@@ -7,7 +7,7 @@ Public API:
     solve_bryson_f4: Bryson's F-4 supersonic minimum time to climb (the optimiser's check).
     solve_min_time_climb: Minimum time to climb of the LuControl airframe from the paper's
         Eq. 21 state to 50,000 ft (the reference trajectory).
-    solve_min_time: The generic solver, on a :class:`MinTimeProblem`.
+    solve_min_time: The generic solver, on a ``MinTimeProblem``.
     TrajoptResult, CollocationSettings, InitialGuess, MinTimeProblem: its data types.
 """
 

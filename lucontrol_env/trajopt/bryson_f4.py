@@ -16,9 +16,9 @@ The problem data (wing area, weight, Isp, boundary conditions, bounds, the aerod
 tables) are read from ``data/bryson_f4.json``. The tables are replaced by smooth surrogates for
 the optimiser: CasADi ``bspline`` interpolants (cubic, not-a-knot, through every table point)
 over the tables' own grids, each axis padded by one linearly extrapolated line (see
-:mod:`lucontrol_env.trajopt.surrogates`); a path constraint keeps the Mach number inside the
+``lucontrol_env.trajopt.surrogates``); a path constraint keeps the Mach number inside the
 tables' 0-1.8 range. The atmosphere is the smooth 1976 standard of
-:mod:`lucontrol_env.trajopt.smooth_atmosphere`. Published optimum: 320.25 s.
+``lucontrol_env.trajopt.smooth_atmosphere``. Published optimum: 320.25 s.
 """
 
 from __future__ import annotations
@@ -173,7 +173,7 @@ class BrysonF4Surrogates:
 
 
 def build_surrogates(data: BrysonF4Data) -> BrysonF4Surrogates:
-    """Padded cubic B-spline interpolants through the tables (see :mod:`.surrogates`)."""
+    """Padded cubic B-spline interpolants through the tables (see ``.surrogates``)."""
     mach_grid = [data.aero_mach]
     return BrysonF4Surrogates(
         lift_curve_slope=smooth_table("cla", mach_grid, data.lift_curve_slope_per_rad),
@@ -187,7 +187,7 @@ def build_surrogates(data: BrysonF4Data) -> BrysonF4Surrogates:
 
 
 def bryson_f4_problem(data: BrysonF4Data, round_earth: bool = True) -> MinTimeProblem:
-    """The F-4 minimum-time-to-climb problem for :func:`solve_min_time`.
+    """The F-4 minimum-time-to-climb problem for ``solve_min_time``.
 
     Args:
         data: Problem data.

@@ -1,6 +1,6 @@
 """Minimum time to climb of the LuControl airframe: the paper's reference trajectory.
 
-The full longitudinal model of :mod:`lucontrol_env.model.dynamics` (Eqs. 15-20), state
+The full longitudinal model of ``lucontrol_env.model.dynamics`` (Eqs. 15-20), state
 ``x = (V_fps, alpha_rad, theta_rad, q_rad_s, h_ft, d_ft)``, controls
 ``u = (stabilator_rad, throttle_deg)``:
 
@@ -12,7 +12,7 @@ The full longitudinal model of :mod:`lucontrol_env.model.dynamics` (Eqs. 15-20),
 with ``L = qbar S CL(alpha, M, dH)``, ``D = qbar S CD(alpha, M, dH)``, ``T = T(dT, h, M)``,
 ``qbar = rho(h) V^2 / 2`` and ``M = V / a(h)``.
 
-Problem (all choices are arguments of :func:`solve_min_time_climb`):
+Problem (all choices are arguments of ``solve_min_time_climb``):
 
 * initial state: the paper's Eq. 21, ``V = 400 ft/s, alpha = theta = 5 deg, q = h = d = 0``;
 * final conditions: ``h(t_f) = target``, level flight ``gamma(t_f) = 0`` and ``q(t_f) = 0``;
@@ -24,11 +24,11 @@ Problem (all choices are arguments of :func:`solve_min_time_climb`):
   errors are "mostly due to throttle-setting saturation"); a reference at 135 deg would leave
   none;
 * path: above the ground and a safe-altitude floor, ``h >= h_g + F tanh((d / L)^2)`` with the
-  environments' ground ``h_g = -35 ft`` (:data:`lucontrol_env.sim.kernel.GROUND_ALTITUDE_FT`; the
+  environments' ground ``h_g = -35 ft`` (``lucontrol_env.sim.kernel.GROUND_ALTITUDE_FT``; the
   Eq. 21 state is the 35 ft takeoff screen height) and, by default, ``F = 2,000 ft``,
   ``L = 15,000 ft``; angle of attack inside the attached-flow range, where the tables'
   lift-curve slope is still at least 75 % of its linear value at every Mach
-  (:func:`attached_flow_alpha_range_rad`); load factor ``n = L / W`` within
+  (``attached_flow_alpha_range_rad``); load factor ``n = L / W`` within
   ``(-3.0, 7.33)``, the F-15-class structural limits; Mach inside the tables.
 
 Why the ground is not ``h = 0``. The Eq. 21 state is not in equilibrium on this airframe: at
@@ -45,15 +45,15 @@ Radau intervals of degree 3) and the stabilator is smooth.
 
 Surrogate of the run-time tables. The run-time model interpolates its tables linearly (the
 discontinuous Jacobians are part of the paper's challenge), which an interior-point method cannot
-use. Two smooth surrogates over the *same grids* are available (:mod:`.surrogates`):
+use. Two smooth surrogates over the *same grids* are available (``.surrogates``):
 ``"smooth_linear"`` (the default) is CasADi's smoothed multilinear B-spline, identical to the
 run-time interpolation except within 10 % of a spacing around each grid line where the corner is
 rounded (C1), so the optimum is very nearly a trajectory of the run-time model and the tracking
-correction of :mod:`lucontrol_env.tasks.references` stays small; ``"cubic"`` is the not-a-knot cubic
+correction of ``lucontrol_env.tasks.references`` stays small; ``"cubic"`` is the not-a-knot cubic
 B-spline through all table points (C2, often fewer IPOPT iterations, but it departs from the
 linear model between points, most near the stall break). The axes are padded with the edge
 value held, the run-time model's own behaviour beyond a table. The atmosphere is the smooth 1976
-standard of :mod:`.smooth_atmosphere` (within 0.1 % of :mod:`lucontrol_env.model.atmosphere`).
+standard of ``.smooth_atmosphere`` (within 0.1 % of ``lucontrol_env.model.atmosphere``).
 """
 
 from __future__ import annotations
@@ -199,7 +199,7 @@ def build_climb_surrogates(airframe: Airframe, kind: SurrogateKind) -> ClimbSurr
 
 
 def climb_problem(airframe: Airframe, options: ClimbOptions) -> MinTimeProblem:
-    """The minimum-time climb as a :class:`MinTimeProblem` (see the module docstring)."""
+    """The minimum-time climb as a ``MinTimeProblem`` (see the module docstring)."""
     ca = require_casadi()
     tables = build_climb_surrogates(airframe, options.surrogate)
     arrays = airframe.arrays
@@ -328,7 +328,7 @@ def solve_min_time_climb(
 ) -> TrajoptResult:
     """Minimum time to climb of the airframe from the paper's Eq. 21 state.
 
-    Solved first on a coarse mesh of ``coarse_intervals`` from :func:`climb_guess`, then on
+    Solved first on a coarse mesh of ``coarse_intervals`` from ``climb_guess``, then on
     ``n_intervals`` from the coarse optimum.
 
     Args:
@@ -342,11 +342,11 @@ def solve_min_time_climb(
         surrogate: ``"smooth_linear"`` or ``"cubic"`` table surrogate.
         load_factor_bounds: Bounds on ``n = L / W``.
         alpha_range_deg: Angle-of-attack bounds, deg; the attached-flow range of the tables
-            (:func:`attached_flow_alpha_range_rad`) when ``None``.
+            (``attached_flow_alpha_range_rad``) when ``None``.
         final_level_flight: Impose ``gamma(t_f) = 0`` and ``q(t_f) = 0``.
         coarse_intervals: Intervals of the first solve (``None`` to skip it).
         control_smoothing_weight: Weight ``w`` of the control-roughness penalty
-            (:mod:`.collocation`). The stabilator enters the dynamics nearly linearly and the
+            (``.collocation``). The stabilator enters the dynamics nearly linearly and the
             cost not at all (a singular control); without the penalty IPOPT does not converge
             in 1,000 iterations. It costs little time: 59.35, 59.40 and 59.52 s for
             ``w = 1e-4, 3e-4, 1e-3`` on the shipped tables.
@@ -364,13 +364,13 @@ def solve_min_time_climb(
             makes the problem smaller. The paper's reference flies near 127 deg throughout
             and its controllers' remaining errors come from that throttle saturation.
         ground_altitude_ft: The ground, ft in the Eq. 21 datum;
-            :data:`lucontrol_env.sim.kernel.GROUND_ALTITUDE_FT` (-35 ft) when ``None``. A ground at
+            ``lucontrol_env.sim.kernel.GROUND_ALTITUDE_FT`` (-35 ft) when ``None``. A ground at
             0 makes the problem ill-posed (see the module docstring).
         max_iterations: IPOPT iteration limit of each solve.
-        airframe: The airframe; :func:`lucontrol_env.model.airframe.load_airframe` when ``None``.
+        airframe: The airframe; ``lucontrol_env.model.airframe.load_airframe`` when ``None``.
 
     Returns:
-        The optimum with states in the layout of :mod:`lucontrol_env.model.state` and controls
+        The optimum with states in the layout of ``lucontrol_env.model.state`` and controls
         ``(stabilator_rad, throttle_deg)``; ``wall_time_s`` covers both solves;
         ``problem_settings`` records the options, the coarse solve and the wall times.
     """

@@ -123,7 +123,7 @@ def solve_min_time(
         problem_settings: Extra record stored verbatim in the result.
 
     Returns:
-        The solution as a :class:`TrajoptResult` (check ``success``; a failed solve still
+        The solution as a ``TrajoptResult`` (check ``success``; a failed solve still
         returns IPOPT's last iterate).
     """
     ca = require_casadi()

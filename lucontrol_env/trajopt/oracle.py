@@ -2,7 +2,7 @@
 
 For a task with reference ``s(t)`` on ``[0, t_f]`` (the env's own reference, its full duration) and
 the aircraft's initial state ``x(0)``, two nonlinear programmes are solved in turn on the nominal
-model (:mod:`.smooth_model`, the tables' smooth surrogates):
+model (``.smooth_model``, the tables' smooth surrogates):
 
 1. **Largest altitude error** (the task's E_max), in epigraph form:
 
@@ -88,7 +88,7 @@ class OracleSettings:
             raise ValueError(f"mach_limit must be positive or None; got {self.mach_limit!r}")
 
     def mesh(self, duration_s: float) -> np.ndarray:
-        """Node times ``t_0 = 0 < ... < t_N = t_f`` (see :attr:`grading`)."""
+        """Node times ``t_0 = 0 < ... < t_N = t_f`` (see ``grading``)."""
         s = np.linspace(0.0, 1.0, self.n_intervals + 1)
         c = self.grading
         warped = s if c == 0.0 else np.expm1(c * s) / np.expm1(c)
@@ -196,7 +196,7 @@ def solve_oracle(
         problem: The task.
         airframe: Nominal tables (the surrogates are built on them).
         settings: Transcription and solver settings.
-        model: A prebuilt :class:`SmoothModel` of ``airframe`` (built when ``None``).
+        model: A prebuilt ``SmoothModel`` of ``airframe`` (built when ``None``).
         progress: Print IPOPT's log.
         guess: A previous solution (e.g. on a coarser mesh), interpolated onto this mesh as
             the starting point (IPOPT then starts warm); the reference and the start when ``None``.
@@ -392,7 +392,7 @@ def solve_oracle_refined(
     model: SmoothModel | None = None,
     progress: bool = False,
 ) -> OracleSolution:
-    """:func:`solve_oracle` on ``coarse_intervals`` (stage 1 only), then on the settings' mesh
+    """``solve_oracle`` on ``coarse_intervals`` (stage 1 only), then on the settings' mesh
     from the coarse optimum (warm start). ``stages`` lists the coarse stage first."""
     from dataclasses import replace
 

@@ -79,7 +79,7 @@ def tracking_gains(
 
 
 def replay(env: Any, solution: OracleSolution, feedback: bool = True) -> dict[str, Any]:
-    """Fly the optimal controls through ``env`` (a :class:`~lucontrol_env.envs.LuFlightEnv`).
+    """Fly the optimal controls through ``env`` (a ``LuFlightEnv``).
 
     Args:
         env: The task's env (built with the same arguments as the oracle's problem).
@@ -169,7 +169,7 @@ def run_oracle(
     Args:
         env_id: A LuControl env id.
         env_kwargs: ``gym.make`` keyword arguments (task arguments, ``perturbation``).
-        settings: :class:`~lucontrol_env.trajopt.oracle.OracleSettings` (defaults when ``None``).
+        settings: ``OracleSettings`` (defaults when ``None``).
         coarse_intervals: Intervals of the first, coarse solve (``None``: none).
         progress: Print IPOPT's log.
 

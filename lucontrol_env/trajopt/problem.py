@@ -1,6 +1,6 @@
 """The minimum-time problem, its initial guess, the collocation settings and the result.
 
-The data types of :func:`lucontrol_env.trajopt.collocation.solve_min_time` (see that module for the
+The data types of ``lucontrol_env.trajopt.collocation.solve_min_time`` (see that module for the
 transcription): a problem names its dynamics, bounds, boundary conditions and path constraints;
 the result holds the optimum on the mesh with the solver's record.
 """

@@ -15,7 +15,7 @@ Geometric altitude ``h`` maps to geopotential altitude by ``H = r0 h / (r0 + h)`
 Valid from -5,000 ft to 150,000 ft (layers to 47 km geopotential).
 
 Units: altitude ft, temperature deg R, pressure lbf/ft^2, density slug/ft^3, speed of sound
-ft/s. The physical constants are those of :mod:`lucontrol_env.model.atmosphere` (the run-time,
+ft/s. The physical constants are those of ``lucontrol_env.model.atmosphere`` (the run-time,
 piecewise model); the layer bases and lapse rates are the standard's, converted exactly.
 """
 
@@ -100,7 +100,7 @@ def smooth_atmosphere(altitude_ft: Any, blend_width_ft: float = 250.0) -> tuple[
 def evaluate_smooth_atmosphere(
     altitude_ft: np.ndarray, blend_width_ft: float = 250.0
 ) -> dict[str, np.ndarray]:
-    """Numerical values of :func:`smooth_atmosphere` on an array of altitudes.
+    """Numerical values of ``smooth_atmosphere`` on an array of altitudes.
 
     Args:
         altitude_ft: Geometric altitudes, ft, any shape.

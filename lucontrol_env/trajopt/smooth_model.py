@@ -9,10 +9,10 @@ State ``x = (V_fps, alpha_rad, theta_rad, q_rad_s, h_ft, d_ft)``, control
     theta' = q,   q' = qbar S c [Cm(alpha, M, dH) + Cmq(M) q c / (2V)] / I_y
     h'     = V sin(gamma),   d' = V cos(gamma),
 
-``L = qbar S CL``, ``D = qbar S CD``, ``T = T(dT, h, M)``: exactly :mod:`lucontrol_env.model.dynamics`
+``L = qbar S CL``, ``D = qbar S CD``, ``T = T(dT, h, M)``: exactly ``lucontrol_env.model.dynamics``
 without wind and with aerodynamic scale 1 (the nominal model), the tables replaced by the smooth
-surrogates of :func:`lucontrol_env.trajopt.climb.build_climb_surrogates` (same grids) and the
-atmosphere by :mod:`.smooth_atmosphere`. Also a fixed-step RK4 integrator over it, the form the
+surrogates of ``lucontrol_env.trajopt.climb.build_climb_surrogates`` (same grids) and the
+atmosphere by ``.smooth_atmosphere``. Also a fixed-step RK4 integrator over it, the form the
 environments integrate (zero-order-hold control over ``n`` sub-steps).
 """
 
@@ -94,7 +94,7 @@ def build_smooth_model(
 
 def rk4_integrator(model: SmoothModel, n_substeps: int) -> Any:
     """``F(x, u, h_s) -> x(t + h_s)``: ``n_substeps`` classical RK4 steps of ``h_s / n_substeps``
-    under constant ``u`` (the environments' integration, :mod:`lucontrol_env.model.integrate`)."""
+    under constant ``u`` (the environments' integration, ``lucontrol_env.model.integrate``)."""
     ca = require_casadi()
     x = ca.SX.sym("x", 6)
     u = ca.SX.sym("u", 2)

@@ -78,7 +78,7 @@ def smooth_table(
         grids: One strictly increasing grid per axis.
         values: Table of shape ``tuple(len(g) for g in grids)``.
         kind: ``"cubic"`` or ``"smooth_linear"`` (see the module docstring).
-        padding: How each axis is extended before fitting (see :func:`pad_axis`).
+        padding: How each axis is extended before fitting (see ``pad_axis``).
         smooth_linear_frac: Rounded fraction of each spacing (``"smooth_linear"`` only, < 0.5).
 
     Returns:
