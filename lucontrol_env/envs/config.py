@@ -19,7 +19,7 @@ from gymnasium import spaces
 from lucontrol_env.model.airframe import Airframe, load_airframe
 from lucontrol_env.model.state import IH, STATE_LOWER, STATE_UPPER
 from lucontrol_env.model.wind import WindProfile, make_wind
-from lucontrol_env.sim.action import N_ACTIONS
+from lucontrol_env.sim.action import ACTION_BOUND, N_ACTIONS
 from lucontrol_env.sim.core import FlightSetup
 from lucontrol_env.sim.kernel import GROUND_ALTITUDE_FT
 from lucontrol_env.sim.observation import OBS_BOUND, OBS_DIM
@@ -287,7 +287,7 @@ def single_spaces() -> tuple[spaces.Box, spaces.Box]:
     space (float32 [-1, 1]^2)."""
     return (
         spaces.Box(-OBS_BOUND, OBS_BOUND, shape=(OBS_DIM,), dtype=np.float32),
-        spaces.Box(-1.0, 1.0, shape=(N_ACTIONS,), dtype=np.float32),
+        spaces.Box(-ACTION_BOUND, ACTION_BOUND, shape=(N_ACTIONS,), dtype=np.float32),
     )
 
 

@@ -36,33 +36,99 @@ _BOUND_KEYS = ("_table_array", "_flights", "_all_obs", "_values", "_obs")
 class LuFlightEnv(gym.Env):
     """Longitudinal flight of the HPA-class fighter along a reference trajectory.
 
-    See the README and ``lucontrol_env.sim.observation`` / ``lucontrol_env.sim.kernel`` for
-    the observation layout, the action map and the reward. Subclasses only build the reference.
+    The task environments (``LuClimbEnv``, ``LuChallengeEnv``, ``LuPointToPointEnv``) only build
+    the reference; every section below holds for all of them unless their own docstring says
+    otherwise. Each registered id's page in the docs repeats these sections with the action and
+    observation tables generated from ``lucontrol_env.sim.action.action_entries`` and
+    ``lucontrol_env.sim.observation.observation_entries``.
 
-    Args:
-        reference: The reference trajectory (and nominal initial state).
-        perturbation: Offsets of the initial state, keys ``velocity_fps, alpha_deg, theta_deg,
-            q_deg_s, altitude_ft``.
-        wind: ``None``, ``"paper"`` (Eq. 32) or a profile (see ``lucontrol_env.model.wind.make_wind``).
-            With wind the initial airspeed is the nominal (inertial) speed minus the wind.
-        aero_scale: Truth-model factor(s) on CL, CD, Cm (``1.3`` or ``0.7`` for the paper's +-30 %).
-        control_dt_s: Control interval (s), in [1e-4, 1] (default
-            ``DEFAULT_CONTROL_DT_S``); integration sub-steps are at
-            most 0.02 s (``lucontrol_env.model.integrate.MAX_SUBSTEP_S``).
-        randomisation: ``None``, ``"paper"``, or a ``RandomisationSpec`` drawn at every reset
-            (an explicit ``reset(options=...)`` overrides it for that episode).
-        render_mode: ``None`` or ``"rgb_array"``.
-        stabilator_rate_limit_deg_s: Optional rate limit (the original model's 24 deg/s); off by default.
-        engine_lag_s: Optional first-order engine time constant; off by default.
-        ground_altitude_ft: The ground (ft, Eq. 21 datum); the flight crashes below it. Default
-            ``lucontrol_env.sim.kernel.GROUND_ALTITUDE_FT`` (-35 ft, the runway under the 35 ft
-            screen height); ``None``: no ground, as in the paper's simulation (the flight ends only
-            on leaving the state envelope, ``lucontrol_env.model.state.STATE_LOWER``).
-        airframe: Model tables; default the shipped ones.
+    ## Description
 
-    All arguments are checked and kept by ``FlightConfig``
-    (``env.config``); the aircraft flies in a ``FlightCore`` of one
+    The longitudinal (vertical-plane) flight of an HPA-class fighter, 45,000 lb, F-15-sized:
+    state x = (V, alpha, theta, q, h, d) (``lucontrol_env.model.state``), tabular aerodynamics
+    and thrust interpolated linearly, integrated with RK4 sub-steps of at most 0.02 s. The
+    aircraft tracks a reference s(t); the benchmark's metrics are E_max, the largest altitude
+    error, and E_bar, the mean altitude error (Eq. 23), over the time flown.
+
+    ## Action Space
+
+    ``Box(-1, 1, (2,), float32)``: stabilator and throttle, mapped linearly onto the actuator
+    limits (stabilator -25...+15 deg, positive trailing edge down; throttle, the power-lever
+    angle, 20...135 deg: idle 20, military 87, full afterburner 135) by
+    ``lucontrol_env.sim.action.ActionMap``. Out-of-range actions are clipped and counted in
+    ``info["clipped_actions"]``; NaN or infinite actions raise ``ValueError``.
+
+    ## Observation Space
+
+    ``Box(-1000, 1000, (40,), float32)``: the state, the reference with its first and second
+    derivatives, the masked tracking error, the reference mask, the previous action, the time and
+    the progress, each block scaled to order one (``lucontrol_env.sim.observation``).
+    ``lucontrol_env.decode_observation`` turns one (or a batch) back into physical units. It
+    carries everything a scripted controller needs, so scripted and learned policies see the same
+    thing.
+
+    ## Rewards
+
+    r = 0.6 exp(-|e_h| / 200 ft) + 0.2 exp(-|e_theta| / 5 deg) + 0.2 exp(-|e_V| / 20 ft/s)
+    - 0.1 mean(da^2), and -50 on a crash or departure (terms in ``info``). Every tracking term
+    is positive, so surviving always pays and crashing early never does. The per-step reward lies
+    in [-50.4, 1] whatever the control interval, so compare returns only at equal intervals; the
+    benchmark's metrics do not depend on it.
+
+    ## Starting State
+
+    The reference's initial state plus ``perturbation`` (or a draw of ``randomisation``); with
+    wind the initial airspeed is the nominal (inertial) speed minus the wind. Without
+    randomisation the seed changes nothing.
+
+    ## Episode End
+
+    Termination on a crash (h below ``ground_altitude_ft``, by default -35 ft: h = 0 is Eq. 21's
+    start at the 35 ft take-off screen height) or a departure from the state envelope (or Mach
+    beyond the tables' 2.5), with the reason in ``info["termination_reason"]``. Truncation at the
+    end of the reference. At an episode's end ``info["episode_metrics"]`` holds ``E_max_ft``,
+    ``E_bar_ft``, ``max_mach_error``, ``within_challenge_limits`` (+-50 ft and +-0.01 Mach held),
+    ``crashed`` and ``departed``; every step's info holds the reward terms, ``time_s``,
+    ``clipped_actions`` and the metrics of the flight so far.
+
+    ## Arguments
+
+    - ``reference``: the reference trajectory (and nominal initial state); the task envs build it.
+    - ``perturbation``: offsets of the initial state, keys ``velocity_fps, alpha_deg, theta_deg,
+      q_deg_s, altitude_ft``.
+    - ``wind``: ``None``, ``"paper"`` (Eq. 32: tail wind 80 cos(pi h / 10,000) ft/s below
+      25,000 ft) or a profile ``[(altitude_ft, wind_fps), ...]``
+      (``lucontrol_env.model.wind.make_wind``).
+    - ``aero_scale``: truth-model factor(s) on CL, CD, Cm (``1.3`` or ``0.7`` for the paper's
+      +-30 %), one number or three.
+    - ``control_dt_s``: control interval in [1e-4, 1] s (default
+      ``lucontrol_env.envs.config.DEFAULT_CONTROL_DT_S``, 0.02 s); integration sub-steps are at
+      most 0.02 s (``lucontrol_env.model.integrate.MAX_SUBSTEP_S``).
+    - ``randomisation``: ``None``, ``"paper"`` (perturbations up to Tables 1-2, wind on half the
+      episodes, aero scale 0.7-1.3) or a ``RandomisationSpec`` drawn at every reset; giving
+      ``perturbation``, ``wind`` or ``aero_scale`` beside it is refused (give them per episode
+      as ``reset(options=...)``, which overrides the draw for that episode).
+    - ``render_mode``: ``None`` or ``"rgb_array"`` (an instrument-style frame).
+    - ``stabilator_rate_limit_deg_s``: optional rate limit (the original model's 24 deg/s); off
+      by default, as in the paper.
+    - ``engine_lag_s``: optional first-order engine time constant; off by default.
+    - ``ground_altitude_ft``: the ground (ft, Eq. 21 datum); the flight crashes below it. Default
+      ``lucontrol_env.sim.kernel.GROUND_ALTITUDE_FT`` (-35 ft, the runway under the 35 ft screen
+      height); ``None``: no ground, as in the paper's simulation (the flight ends only on leaving
+      the state envelope).
+    - ``airframe``: model tables; default the shipped ones.
+
+    ``reset(options=...)`` takes ``perturbation``, ``wind`` and ``aero_scale`` for one episode.
+    All arguments are checked and kept by ``lucontrol_env.envs.config.FlightConfig``
+    (``env.config``); the aircraft flies in a ``lucontrol_env.sim.core.FlightCore`` of one
     (``env.core``).
+
+    ## Version History
+
+    - v0: the ids as they are. Airframe v1 (the F100 engine deck's thrust tables in place of the
+      earlier Mattingly thrust lapse) changed the dynamics under these same ids; they stay
+      ``-v0`` because the earlier aircraft was never released. From the first release on, a
+      change of the dynamics bumps the id (``lucontrol_env.registration``).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25}

@@ -58,12 +58,32 @@ def _check_options(
 class LuPointToPointEnv(LuFlightEnv):
     """Point-to-point manoeuvre on Eq. 37 references for altitude, velocity and pitch.
 
-    Args:
-        h0_ft, mach0: Start (trimmed level flight).
-        hf_ft, machf: Target.
-        tau_h_s, tau_v_s, tau_theta_s: Eq. 37 time constants (0 for a constant reference).
-        duration_s: Episode length.
-        **kwargs: Scenario options of ``LuFlightEnv`` (perturbation, wind, aero_scale, ...).
+    The sections not given here (action, observation, rewards, episode end, the scenario
+    arguments, version history) are ``LuFlightEnv``'s.
+
+    ## Description
+
+    Fly from one trimmed level-flight point to another along Eq. 37's references,
+    y(t) = (y0 - yf) exp(-t / tau) + yf, for altitude (``tau_h_s``), velocity (``tau_v_s``) and
+    pitch (``tau_theta_s``, from the start trim pitch to the final trim pitch); a time constant of
+    0 makes that reference constant at its final value. The paper's Challenge tasks are three
+    such tasks (``LuChallengeEnv``); ``lucontrol oracle`` computes the best achievable flight of
+    any of them.
+
+    ## Starting State
+
+    Trimmed level flight at ``h0_ft``, ``mach0`` (an untrimmable start is refused with the reason),
+    plus ``perturbation`` or a draw of ``randomisation``.
+
+    ## Arguments
+
+    - ``h0_ft``, ``mach0``: start, in [0, 60,000] ft and Mach [0.2, 2.5] (default 9,800 ft,
+      Mach 0.5).
+    - ``hf_ft``, ``machf``: target, in the same ranges (default 10,000 ft, Mach 0.5).
+    - ``tau_h_s``, ``tau_v_s``: Eq. 37 time constants in [0, 600] s (default 1.5 s and 0).
+    - ``tau_theta_s``: pitch time constant in [0.01, 600] s (default 20 s).
+    - ``duration_s``: episode length in [1, 1,200] s (default 60 s).
+    - ``**kwargs``: the scenario arguments of ``LuFlightEnv`` (perturbation, wind, aero_scale, ...).
     """
 
     def __init__(
@@ -90,10 +110,32 @@ class LuPointToPointEnv(LuFlightEnv):
 class LuChallengeEnv(LuFlightEnv):
     """One of the paper's three AIAA Controls Design Challenge tasks (Sec. VI).
 
-    1: from 9,800 ft, Mach 0.5, climb 200 ft (tau_h 1.5 s), hold Mach.
-    2: the same from 39,800 ft, Mach 1.4.
-    3: accelerate from Mach 0.5 to 1.4 at 30,000 ft (tau_V 20 s), hold altitude.
-    Pitch runs from the start trim pitch (the paper: 5 deg) to the final trim pitch with tau_theta 20 s. Limits: +-50 ft, +-0.01 Mach.
+    The sections not given here are ``LuFlightEnv``'s.
+
+    ## Description
+
+    One of the three manoeuvres of the 1991-92 AIAA Controls Design Challenge, flown on Eq. 37
+    references (``LuPointToPointEnv`` with fixed arguments,
+    ``lucontrol_env.tasks.point_to_point.CHALLENGE_TASKS``):
+
+    1. from 9,800 ft, Mach 0.5: climb 200 ft (tau_h 1.5 s) and hold Mach, 60 s;
+    2. the same from 39,800 ft, Mach 1.4, 60 s;
+    3. accelerate from Mach 0.5 to 1.4 at 30,000 ft (tau_V 20 s) and hold altitude, 120 s.
+
+    Pitch runs from the start trim pitch to the final trim pitch with tau_theta 20 s (the paper
+    starts at 5 deg, its own model's trim; this model trims at 13 deg at 30,000 ft / Mach 0.5,
+    and 5 deg there would start task 3 on a -8 deg flight path). The Challenge's limits are
+    +-50 ft of altitude and +-0.01 Mach (``info["episode_metrics"]["within_challenge_limits"]``).
+
+    ## Starting State
+
+    Trimmed level flight at the task's start, plus ``perturbation`` or a draw of
+    ``randomisation``.
+
+    ## Arguments
+
+    - ``task``: 1, 2 or 3 (each registered as its own id, ``LuChallenge1-v0`` ...).
+    - ``**kwargs``: the scenario arguments of ``LuFlightEnv`` (perturbation, wind, aero_scale, ...).
     """
 
     def __init__(self, task: int = 1, **kwargs: Any) -> None:
@@ -112,7 +154,26 @@ class LuChallengeEnv(LuFlightEnv):
 
 
 class LuClimbEnv(LuFlightEnv):
-    """Track the minimum time-to-climb from Eq. 21's state (sea level, 400 ft/s) to 50,000 ft."""
+    """Track the minimum time-to-climb from Eq. 21's state (sea level, 400 ft/s) to 50,000 ft.
+
+    The sections not given here are ``LuFlightEnv``'s.
+
+    ## Description
+
+    Track the minimum-time climb from Eq. 21's state (sea level, 400 ft/s, alpha = theta = 5 deg)
+    to 50,000 ft: the shipped reference (``lucontrol_env/data/climb_reference.npz``, 65.9 s, made
+    by ``lucontrol trajopt``) of the paper's Sec. V, with its optimal controls u*(t) (the
+    ``open-loop`` policy replays them). Every reference entry is defined (the mask is all ones);
+    Lu's controllers track h and theta.
+
+    ## Starting State
+
+    Eq. 21's state plus ``perturbation`` (the paper's Tables 1-2) or a draw of ``randomisation``.
+
+    ## Arguments
+
+    - ``**kwargs``: the scenario arguments of ``LuFlightEnv`` (perturbation, wind, aero_scale, ...).
+    """
 
     def __init__(self, **kwargs: Any) -> None:
         _check_options(CLIMB_ID, kwargs)

@@ -35,15 +35,32 @@ def incremental_to_env_action(
 
 
 class IncrementalAction(gym.Wrapper):
-    """The agent moves the controls instead of setting them: its action in [-1, 1]^2 is a change of
-    the env action (``incremental_to_env_action``, at most ``gain`` of full scale per step;
-    at the default 0.2: 4 deg of stabilator and 11.5 deg of throttle per step).
+    """The agent moves the controls instead of setting them (the ``Lu...Incremental-v0`` ids).
 
-    Every episode starts at the reference's initial (trim) control, so the zero action holds trim
-    and exploration starts from a flyable aircraft, where an absolute action of zero would command
-    mid-range throttle (77.5 deg) and accelerate the aircraft away from every reference. A policy
-    trained so needs the same map at inference; ``baselines.sb3_loading`` applies it when the
-    model's metadata records ``action_transform``.
+    The sections not given here are the plain env's (``LuFlightEnv``).
+
+    ## Description
+
+    The plain task with the action map the shipped agents were trained with. Every episode starts
+    at the reference's initial (trim) control, so the zero action holds trim and exploration
+    starts from a flyable aircraft, where an absolute action of zero would command mid-range
+    throttle (77.5 deg) and accelerate the aircraft away from every reference. A policy trained
+    so needs the same map at inference; ``baselines.sb3_loading`` applies it when the model's
+    metadata records ``action_transform``.
+
+    ## Action Space
+
+    ``Box(-1, 1, (2,), float32)``: a change of the env action,
+    ``a_env = clip(a_prev + gain * clip(a, -1, 1), -1, 1)`` (``incremental_to_env_action``, with
+    ``a_prev`` the previous env action read from the observation): at most ``gain`` of full scale
+    per step, at the default 0.2 4 deg of stabilator and 11.5 deg of throttle. NaN or infinite
+    actions raise ``ValueError``.
+
+    ## Arguments
+
+    - ``increment_gain`` (the ids' argument; ``gain`` of the wrapper): the largest change of the
+      env action per step, in (0, 2], default 0.2.
+    - every argument of the plain env (``control_dt_s``, ``randomisation``, ...).
 
     Args:
         env: The env to wrap.

@@ -7,18 +7,31 @@ Every environment, policy and replay maps between the normalised action and the 
 with the actuator limits ``lower``, ``upper`` of the airframe (stabilator -25 / +15 deg, throttle
 20 / 135 deg on the shipped one), read by ``ActionMap.of`` and nowhere else. The action is
 clipped into [-1, 1] before it is mapped (the clipped entries are counted by the environments).
+``action_entries`` lists the entries with their controls' ranges (the docs' action table).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
 
 #: Number of controls (stabilator, throttle) and of action entries.
 N_ACTIONS = 2
+#: Every action entry lies in [-ACTION_BOUND, ACTION_BOUND].
+ACTION_BOUND = 1.0
+#: Each action entry's control, its display unit and the factor from its internal unit to it.
+CONTROLS: tuple[tuple[str, str, str, float], ...] = (
+    (
+        "stabilator",
+        "stabilator deflection, positive trailing edge down",
+        "deg",
+        float(180.0 / np.pi),
+    ),
+    ("throttle", "throttle, power-lever angle", "deg", 1.0),
+)
 
 
 @dataclass(frozen=True)
@@ -78,3 +91,37 @@ def clip_and_map(
         clipped_action[i] = a
         command[i] = lower[i] + 0.5 * (a + 1.0) * (upper[i] - lower[i])
     return n
+
+
+class ActionEntry(NamedTuple):
+    """One entry of the action and the control it sets.
+
+    Attributes:
+        index: Position in the action vector.
+        name: The control's name.
+        content: What the control is.
+        low: Lower bound of the entry in the action space.
+        high: Upper bound of the entry in the action space.
+        unit: Unit of the control (as people read it).
+        control_low: The control at ``low`` (the actuator's lower limit), in ``unit``.
+        control_high: The control at ``high``, in ``unit``.
+    """
+
+    index: int
+    name: str
+    content: str
+    low: float
+    high: float
+    unit: str
+    control_low: float
+    control_high: float
+
+
+def action_entries(action_map: ActionMap) -> tuple[ActionEntry, ...]:
+    """Every entry of the action with the range of its control under ``action_map`` (the source
+    of the docs' action table)."""
+    return tuple(
+        ActionEntry(i, name, content, -ACTION_BOUND, ACTION_BOUND, unit,
+                    float(action_map.lower[i]) * k, float(action_map.upper[i]) * k)
+        for i, (name, content, unit, k) in enumerate(CONTROLS)
+    )  # fmt: skip

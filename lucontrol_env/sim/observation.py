@@ -16,6 +16,7 @@ Layout (``OBS_SLICES``), every block scaled to order one:
 
 The tracking error is formed in float64 before rounding to float32, so small errors keep their
 precision. ``decode_observation`` inverts the scaling (works on any leading batch shape).
+``observation_entries`` lists every entry with its unit, scale and bounds (the docs' table).
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from lucontrol_env.model.state import N_STATE, STATE_OBS_SCALE
+from lucontrol_env.model.state import N_STATE, STATE_OBS_SCALE, STATE_VARIABLES
 from lucontrol_env.sim.layout import Layout
 
 #: The observation's blocks, in order: the one declaration every reader derives its offsets from.
@@ -153,3 +154,86 @@ def decode_observation(obs: np.ndarray) -> DecodedObservation:
         time_s=o[..., OBS_TIME] * TIME_SCALE_S,
         progress=o[..., OBS_PROGRESS],
     )
+
+
+#: What each block of ``OBSERVATION`` holds, in the order of the layout.
+BLOCK_CONTENTS: dict[str, str] = {
+    "state": "state x",
+    "reference": "reference s(t)",
+    "reference_dot": "reference rate ds/dt",
+    "reference_ddot": "reference acceleration d2s/dt2",
+    "error": "tracking error (x - s), masked",
+    "mask": "reference mask (1 where the task defines a reference)",
+    "previous_action": "previous action",
+    "time": "time t",
+    "progress": "progress t / duration",
+}
+
+
+class ObservationEntry(NamedTuple):
+    """One entry of the observation: its physical value is ``entry * scale`` (in ``unit``).
+
+    Attributes:
+        index: Position in the observation vector.
+        block: Block of ``OBSERVATION`` it belongs to.
+        name: ``block[variable]``, e.g. ``"reference_dot[h]"``.
+        content: What it is, in words.
+        unit: Unit of the decoded value (``decode_observation``); ``"-"`` if dimensionless.
+        scale: Decoded value per unit of the entry.
+        low: Lower bound of the entry in the observation space.
+        high: Upper bound of the entry in the observation space.
+    """
+
+    index: int
+    block: str
+    name: str
+    content: str
+    unit: str
+    scale: float
+    low: float
+    high: float
+
+
+def _rate_unit(unit: str, order: int) -> str:
+    """``unit`` per second to the power ``order`` (``"ft/s"``, 1 -> ``"ft/s^2"``)."""
+    per = 1 if unit.endswith("/s") else 0
+    base = unit[:-2] if per else unit
+    total = per + order
+    return base if total == 0 else f"{base}/s" + ("" if total == 1 else f"^{total}")
+
+
+def observation_entries() -> tuple[ObservationEntry, ...]:
+    """Every entry of the observation, in order: the source of the docs' observation table."""
+    per_state = {
+        "state": (0, STATE_OBS_SCALE),
+        "reference": (0, STATE_OBS_SCALE),
+        "reference_dot": (1, STATE_OBS_SCALE / DOT_TIME_S),
+        "reference_ddot": (2, STATE_OBS_SCALE / DDOT_TIME_S2),
+        "error": (0, ERROR_SCALE),
+    }
+    single = {"time": ("s", TIME_SCALE_S), "progress": ("-", 1.0)}
+    rows: list[ObservationEntry] = []
+    for block in OBSERVATION.names:
+        start, content = OBS_SLICES[block].start, BLOCK_CONTENTS[block]
+        if block in per_state:
+            order, scales = per_state[block]
+            for i, v in enumerate(STATE_VARIABLES):
+                unit = _rate_unit(v.unit, order)
+                rows.append(ObservationEntry(start + i, block, f"{block}[{v.symbol}]",
+                                             f"{content}: {v.name}", unit, float(scales[i]),
+                                             -OBS_BOUND, OBS_BOUND))  # fmt: skip
+        elif block in single:
+            unit, scale = single[block]
+            rows.append(ObservationEntry(start, block, block, content, unit, scale,
+                                         -OBS_BOUND, OBS_BOUND))  # fmt: skip
+        else:
+            labels = (
+                [v.symbol for v in STATE_VARIABLES]
+                if block == "mask"
+                else ["stabilator", "throttle"]
+            )
+            for i, label in enumerate(labels):
+                rows.append(ObservationEntry(start + i, block, f"{block}[{label}]",
+                                             f"{content}: {label}", "-", 1.0,
+                                             -OBS_BOUND, OBS_BOUND))  # fmt: skip
+    return tuple(rows)
