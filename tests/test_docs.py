@@ -8,7 +8,9 @@ generators (``docs/gen/``) the build runs.
 from __future__ import annotations
 
 import importlib.util
+import os
 import re
+import subprocess
 import sys
 from pathlib import Path
 from types import ModuleType
@@ -112,3 +114,36 @@ def test_no_sphinx_roles_in_the_docstrings() -> None:
         if ROLE.search(line)
     ]
     assert not hits, f"Sphinx roles render as raw text in the docs; use ``name``: {hits}"
+
+
+TUTORIALS = sorted((ROOT / "docs" / "tutorials").glob("*.md"))
+#: A ``python`` block; one with a ``title="FILE"`` is a file the reader saves, not code to run.
+PYTHON_BLOCK = re.compile(r'^```python(?: title="([^"]+)")?\n(.*?)^```', re.M | re.S)
+
+
+def tutorial_code(page: Path, folder: Path) -> str:
+    """The page's ``python`` blocks, in order, as one program; titled blocks saved into ``folder``."""
+    code = []
+    for title, body in PYTHON_BLOCK.findall(page.read_text()):
+        if title:
+            (folder / title).write_text(body)
+        else:
+            code.append(body)
+    return "\n".join(code)
+
+
+@pytest.mark.parametrize("page", TUTORIALS, ids=[p.stem for p in TUTORIALS])
+def test_tutorial_code_runs(page: Path, tmp_path: Path) -> None:
+    """Every ``python`` block of a tutorial, in order, in a fresh interpreter in an empty folder
+    (as a reader who copies them runs them)."""
+    code = tutorial_code(page, tmp_path)
+    assert code.strip(), f"{page.name} has no python block"
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]),
+    }
+    run = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True,
+        timeout=300,
+    )  # fmt: skip
+    assert run.returncode == 0, f"{page.name}:\n{run.stdout[-2000:]}\n{run.stderr[-4000:]}"

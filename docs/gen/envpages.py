@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import inspect
 import re
+from pathlib import Path
 
 from lucontrol_env.envs import tasks as task_envs
 from lucontrol_env.envs.config import single_spaces
@@ -19,7 +20,7 @@ from lucontrol_env.envs.wrappers import INCREMENT_GAIN, IncrementalAction
 from lucontrol_env.model.airframe import load_airframe
 from lucontrol_env.model.state import state_markdown_table
 from lucontrol_env.sim.action import ActionMap, action_entries
-from lucontrol_env.sim.observation import observation_entries
+from lucontrol_env.sim.observation import BLOCK_CONTENTS, OBS_SLICES, observation_entries
 from lucontrol_env.tasks.catalog import TASKS, TaskSpec, task_spec
 from lucontrol_env.tasks.point_to_point import CHALLENGE_TASKS
 
@@ -35,6 +36,9 @@ SECTIONS = (
     "Version History",
 )
 _HEADING = re.compile(r"^## (.+)$", re.M)
+#: The hand-written part of the overview page (how the envs are used), with the generated tables
+#: in its ``{{BLOCKS}}`` and ``{{STATE}}`` places.
+OVERVIEW = Path(__file__).with_name("envs_overview.md")
 
 
 def registered_ids() -> list[str]:
@@ -170,6 +174,15 @@ def env_page(env_id: str) -> str:
     return "\n".join(out)
 
 
+def blocks_table() -> str:
+    """One row per block of the observation: its slice and what it holds."""
+    rows = []
+    for block, sl in OBS_SLICES.items():
+        where = str(sl.start) if sl.stop - sl.start == 1 else f"{sl.start}:{sl.stop}"
+        rows.append([where, f"`{block}`", BLOCK_CONTENTS[block]])
+    return table(["slice", "block", "content"], rows)
+
+
 def envs_index() -> str:
     """The overview page: every id, its task and its length."""
     rows = []
@@ -200,5 +213,8 @@ def envs_index() -> str:
             "",
             table(["id", "task", "incremental-action id"], rows),
             "",
+            OVERVIEW.read_text()
+            .replace("{{BLOCKS}}", blocks_table())
+            .replace("{{STATE}}", state_markdown_table()),
         ]
     )

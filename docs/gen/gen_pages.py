@@ -49,6 +49,8 @@ def leaderboard_page() -> str:
     intro = (
         "The committed output of `lucontrol leaderboard` (`docs/leaderboard/leaderboard.json`), "
         "rendered at build time; [how to enter a policy](entries.md).\n\n"
+        + (Path(__file__).with_name("leaderboard_intro.md")).read_text()
+        + "\n"
     )
     head, _, rest = text.partition("\n")
     return head + "\n\n" + intro + rest + "\n".join(figures)
