@@ -63,6 +63,7 @@ plugins:
 markdown_extensions:
   - admonition
   - attr_list
+  - md_in_html
   - tables
   - footnotes
   - toc:

@@ -8,6 +8,7 @@ generators (``docs/gen/``) the build runs.
 from __future__ import annotations
 
 import importlib.util
+import json
 import os
 import re
 import subprocess
@@ -20,6 +21,7 @@ import numpy as np
 import pytest
 
 import lucontrol_env
+from benchmarks.leaderboard.report import readme_section
 from lucontrol_env.sim.observation import decode_observation, observation_entries
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -147,3 +149,15 @@ def test_tutorial_code_runs(page: Path, tmp_path: Path) -> None:
         timeout=300,
     )  # fmt: skip
     assert run.returncode == 0, f"{page.name}:\n{run.stdout[-2000:]}\n{run.stderr[-4000:]}"
+
+
+def test_readme_is_a_front_page_whose_leaderboard_is_the_committed_one() -> None:
+    readme = (ROOT / "README.md").read_text()
+    assert len(readme.splitlines()) <= 250
+    result = json.loads((ROOT / "docs" / "leaderboard" / "leaderboard.json").read_text())
+    section = readme_section(result)
+    ranked = [line for line in section.splitlines() if re.match(r"\| \d+ \| `", line)]
+    assert ranked and all(line in readme for line in ranked), "README's ranked table is stale"
+    head = section.split("### Headline", 1)[1].split("\n### ", 1)[0]
+    rows = [line for line in head.splitlines() if line.startswith("| ") and "suite" not in line]
+    assert rows and all(line in readme for line in rows), "README's headline table is stale"
