@@ -21,6 +21,9 @@ validation:
     unrecognized_links: warn
     anchors: warn
 
+extra_css:
+  - stylesheets/extra.css
+
 theme:
   name: material
   font: false  # no web fonts: the site builds and reads offline

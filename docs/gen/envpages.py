@@ -133,7 +133,7 @@ def _header(env_id: str, cls: type, base: TaskSpec, incremental: bool) -> str:
         rows.append(["Incremental actions", f"[`{base.incremental_id}`]({base.incremental_id}.md)"])
     rows.append(["Class", _api(cls)])
     rows.append(["Controlled by Lu's laws", ", ".join(base.controlled)])
-    return table(["", ""], rows)
+    return table(["property", "value"], rows)
 
 
 def _challenge_lines(spec: TaskSpec) -> str:
