@@ -13,7 +13,7 @@ clipped into [-1, 1] before it is mapped (the clipped entries are counted by the
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -93,7 +93,8 @@ def clip_and_map(
     return n
 
 
-class ActionEntry(NamedTuple):
+@dataclass(frozen=True)
+class ActionEntry:
     """One entry of the action and the control it sets.
 
     Attributes:

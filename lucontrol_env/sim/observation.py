@@ -21,6 +21,7 @@ precision. ``decode_observation`` inverts the scaling (works on any leading batc
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -170,7 +171,8 @@ BLOCK_CONTENTS: dict[str, str] = {
 }
 
 
-class ObservationEntry(NamedTuple):
+@dataclass(frozen=True)
+class ObservationEntry:
     """One entry of the observation: its physical value is ``entry * scale`` (in ``unit``).
 
     Attributes:
