@@ -1,4 +1,4 @@
-"""The shipped pretrained agents (registered in :data:`baselines.registry.POLICIES`).
+"""The shipped pretrained agents (registered in ``baselines.registry.POLICIES``).
 
 Every ``baselines/pretrained/<name>.zip`` with a metadata file ``<name>.json`` (and, if it was
 trained with VecNormalize, ``<name>_vecnormalize.pkl``) registers ``<name>``; the metadata's
@@ -10,7 +10,7 @@ trained with VecNormalize, ``<name>_vecnormalize.pkl``) registers ``<name>``; th
     policy = make_policy("ppo-climb", "LuClimb-v0")
     env = gym.make("LuClimb-v0", control_dt_s=policy.control_dt_s)
 
-The same files load the Stable-Baselines3 way: the metadata's ``sb3_env`` (:func:`sb3_env`) is the
+The same files load the Stable-Baselines3 way: the metadata's ``sb3_env`` (``sb3_env``) is the
 registered id and keyword arguments of the agent's own env (the ``Lu...Incremental-v0`` variant
 with the agent's gain for agents trained on incremental actions, and its control interval)::
 
@@ -70,7 +70,7 @@ def sb3_env(meta: dict[str, Any], env_id: str | None = None) -> dict[str, Any]:
 @lru_cache(maxsize=1)
 def _catalogue() -> dict[str, dict[str, Any]]:
     """name (and alias) -> metadata with ``path``; models without a zip are skipped, except the
-    agents of one task each that a ``tasks`` file groups (see :func:`family_member`)."""
+    agents of one task each that a ``tasks`` file groups (see ``family_member``)."""
     out: dict[str, dict[str, Any]] = {}
     for meta_path in sorted(PRETRAINED_DIR.glob("*.json")):
         zip_path = meta_path.with_suffix(".zip")
@@ -105,7 +105,7 @@ def pretrained_names(include_aliases: bool = False) -> list[str]:
 
 
 def family_names() -> list[str]:
-    """Names of the shipped families (one agent per task; see :func:`family_member`)."""
+    """Names of the shipped families (one agent per task; see ``family_member``)."""
     return sorted(n for n, m in _catalogue().items() if "tasks" in m)
 
 
@@ -137,8 +137,8 @@ def pretrained_info(name: str) -> dict[str, Any] | None:
 
 
 def load_pretrained(name: str, env_id: str | None = None) -> SB3Policy:
-    """Load a shipped agent as an :class:`baselines.sb3_loading.SB3Policy` (of a family: its
-    member for ``env_id``).
+    """Load a shipped agent as an ``baselines.sb3_loading.SB3Policy`` (of a family: its member
+    for ``env_id``).
 
     Raises:
         ValueError: If ``name`` is not a shipped agent, or a family without an agent for ``env_id``.

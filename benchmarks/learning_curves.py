@@ -2,13 +2,19 @@
 
 Each run of ``lucontrol train`` evaluates its deterministic policy every ``--eval-freq`` steps on
 ``--n-eval-episodes`` episodes of its training family and records every episode's E_max, E_bar and
-Mach error in ``eval/metrics.npz`` (:class:`baselines.rl.callbacks.ResumableEvalCallback`). At
+Mach error in ``eval/metrics.npz`` (``baselines.rl.callbacks.ResumableEvalCallback``). At
 each evaluation step common to the runs of one task, the curve is the interquartile mean of
 E_max over runs x episodes with its 95 % stratified-bootstrap interval (rliable, as the
-leaderboard's seed statistics: :func:`benchmarks.leaderboard.seed_stats.interval_estimates`).
-A crashed or departed episode counts with the E_max it reached. The figure draws it against the
-oracle's bound for the task (``lucontrol_env/data/oracle_bounds.json``) and the best scripted
-entry's E_max on the task from the leaderboard (``docs/leaderboard/leaderboard.json``).
+leaderboard's seed statistics: ``benchmarks.leaderboard.seed_stats.interval_estimates``).
+A crashed or departed episode counts with the E_max it reached. The evaluation episodes are
+drawn from the training family (randomised starts, wind, aero scale), so their E_max includes the
+initial offsets; the figure draws it against the oracle's bound for the task's nominal start
+(``lucontrol_env/data/oracle_bounds.json``) and the best scripted entry's E_max there (from the
+leaderboard, ``docs/leaderboard/leaderboard.json``) as reference lines.
+
+``final_flights`` flies each run's final model on the task's nominal start, under the paper's
+wind, with the aerodynamics scaled by 0.7 and 1.3, and from each of Table 1's start perturbations,
+and gives per case the E_max and Mach error of every seed and their IQM with its interval.
 """
 
 from __future__ import annotations
@@ -19,27 +25,31 @@ from typing import Any
 
 import numpy as np
 
+from benchmarks.leaderboard.flights import fly_cases
 from benchmarks.leaderboard.seed_stats import interval_estimates
 from lucontrol_env.figures import pyplot
 from lucontrol_env.tasks.point_to_point_suite import BOUNDS_FILE
+from lucontrol_env.tasks.suites import SUITES, Case
 
 LEADERBOARD_FILE = Path(__file__).resolve().parents[1] / "docs" / "leaderboard" / "leaderboard.json"
 
 
-def run_metrics(run_dir: str | Path) -> dict[str, Any]:
-    """A run's env id, seed and evaluation metrics (``timesteps`` (K,), ``E_max_ft`` (K, episodes),
-    ``max_mach_error``, ``crashed``, ``departed``); ValueError if the run has none."""
+def run_info(run_dir: str | Path) -> dict[str, Any]:
+    """A run's env id, seed and folder (from its ``config.json``)."""
     run = Path(run_dir)
-    path = run / "eval" / "metrics.npz"
-    if not path.is_file():
-        raise ValueError(f"{run} has no eval/metrics.npz (train with --eval-freq > 0)")
     config = json.loads((run / "config.json").read_text())
+    env_id = config.get("env_id") or config.get("env_ids", ["?"])[0]
+    return {"env_id": env_id, "seed": int(config.get("seed", 0)), "run": str(run)}
+
+
+def run_metrics(run_dir: str | Path) -> dict[str, Any] | None:
+    """``run_info`` with the evaluation metrics (``timesteps`` (K,), ``E_max_ft`` (K,
+    episodes), ``max_mach_error``, ``crashed``, ``departed``); ``None`` if the run recorded none."""
+    path = Path(run_dir) / "eval" / "metrics.npz"
+    if not path.is_file():
+        return None
     with np.load(path) as saved:
-        out = {k: saved[k] for k in saved.files}
-    out["env_id"] = config.get("env_id") or config.get("env_ids", ["?"])[0]
-    out["seed"] = int(config.get("seed", 0))
-    out["run"] = str(run)
-    return out
+        return {**run_info(run_dir), **{k: saved[k] for k in saved.files}}
 
 
 def oracle_bound(env_id: str, bounds_file: str | Path = BOUNDS_FILE) -> dict[str, float] | None:
@@ -92,6 +102,8 @@ def plot_curves(tasks: dict[str, dict[str, Any]], path: str | Path) -> None:
     fig, axes = plt.subplots(1, len(tasks), figsize=(5.2 * len(tasks), 4.0), squeeze=False)
     for ax, (env_id, t) in zip(axes[0], tasks.items(), strict=True):
         c = t["curve"]
+        if c is None:
+            continue
         steps = np.asarray(c["timesteps"]) / 1e6
         ax.plot(steps, c["iqm"], color="C0", label=f"{t['label']} IQM ({t['n_runs']} seeds)")
         ax.fill_between(steps, c["low"], c["high"], color="C0", alpha=0.25, label="95 % interval")
@@ -111,27 +123,71 @@ def plot_curves(tasks: dict[str, dict[str, Any]], path: str | Path) -> None:
     plt.close(fig)
 
 
-def summarise(run_dirs: list[str | Path]) -> dict[str, dict[str, Any]]:
+def summarise(run_dirs: list[str | Path], fly_final: bool = True) -> dict[str, dict[str, Any]]:
     """Per env id: its runs (seeds), the E_max and Mach-error curves, the final evaluation's
-    E_max per seed (median over its episodes), the oracle's bound and the best scripted entry."""
+    E_max per seed (median over its episodes), the oracle's bound, the best scripted entry and
+    (``fly_final``) ``final_flights``."""
     by_env: dict[str, list[dict[str, Any]]] = {}
     for d in run_dirs:
-        r = run_metrics(d)
-        by_env.setdefault(r["env_id"], []).append(r)
+        info = run_info(d)
+        by_env.setdefault(info["env_id"], []).append(info)
     out: dict[str, dict[str, Any]] = {}
-    for env_id, runs in sorted(by_env.items()):
-        runs.sort(key=lambda r: r["seed"])
+    for env_id, infos in sorted(by_env.items()):
+        infos.sort(key=lambda r: r["seed"])
+        with_metrics = [m for m in (run_metrics(r["run"]) for r in infos) if m is not None]
         task = "task " + env_id.removeprefix("LuChallenge").removesuffix("-v0")
         out[env_id] = {
             "label": "PPO",
-            "n_runs": len(runs),
-            "runs": [r["run"] for r in runs],
-            "seeds": [r["seed"] for r in runs],
-            "curve": curve(runs),
-            "mach_curve": curve(runs, "max_mach_error"),
-            "final_E_max_ft_per_seed": [float(np.median(r["E_max_ft"][-1])) for r in runs],
-            "final_mach_error_per_seed": [float(np.median(r["max_mach_error"][-1])) for r in runs],
+            "runs": [r["run"] for r in infos],
+            "seeds": [r["seed"] for r in infos],
+            "n_runs": len(with_metrics),
+            "curve_seeds": [r["seed"] for r in with_metrics],
+            "curve": curve(with_metrics) if with_metrics else None,
+            "mach_curve": curve(with_metrics, "max_mach_error") if with_metrics else None,
             "oracle": oracle_bound(env_id),
             "best_scripted": best_scripted(task) if env_id.startswith("LuChallenge") else None,
+        }
+        if fly_final:
+            out[env_id]["final"] = final_flights(out[env_id]["runs"])
+    return out
+
+
+#: The cases each final model flies: nominal, wind, +-30 % aerodynamics, Table 1's starts.
+def final_cases(env_id: str) -> list[Case]:
+    """The nominal start of ``env_id``, its robustness cases and Table 1's start perturbations."""
+    cases = [
+        Case(env_id, "nominal"),
+        Case(env_id, "wind (Eq. 32)", wind="paper"),
+        Case(env_id, "aero +30 %", aero_scale=1.3),
+        Case(env_id, "aero -30 %", aero_scale=0.7),
+    ]
+    return cases + [Case(env_id, c.name, dict(c.perturbation)) for c in SUITES["table1"]]
+
+
+def final_flights(runs: list[str]) -> dict[str, Any]:
+    """Each run's ``model.zip`` flown on ``final_cases`` (the leaderboard's flying code), with
+    the IQM and 95 % interval over the runs of E_max per case."""
+    env_id = run_info(runs[0])["env_id"]
+    cases = final_cases(env_id)
+    per_run = []
+    for run in runs:
+        _, results = fly_cases(str(Path(run) / "model.zip"), env_id, cases)
+        per_run.append([r.metrics for r in results])
+    out: dict[str, Any] = {"env_id": env_id, "cases": {}}
+    for j, case in enumerate(cases):
+        rows = [m[j] for m in per_run]
+        e_max = np.array([[float(r["E_max_ft"])] for r in rows])
+        est = interval_estimates({"E_max_ft": e_max})["E_max_ft"]
+        out["cases"][case.name] = {
+            "E_max_ft": [float(r["E_max_ft"]) for r in rows],
+            "max_mach_error": [float(r["max_mach_error"]) for r in rows],
+            "failed": [bool(r["crashed"] or r["departed"]) for r in rows],
+            "E_max_iqm_ft": est["iqm_ft"],
+            "E_max_ci_ft": [est["ci_low_ft"], est["ci_high_ft"]],
+            "max_mach_error_iqm": float(
+                interval_estimates(
+                    {"m": np.array([[x] for x in (r["max_mach_error"] for r in rows)])}
+                )["m"]["iqm_ft"]
+            ),
         }
     return out

@@ -1,6 +1,6 @@
 """Nothing a user saved is lost or half written.
 
-Every file the CLI writes goes through :mod:`lucontrol_env.io`'s ``atomic_write_*``:
+Every file the CLI writes goes through ``lucontrol_env.io``'s ``atomic_write_*``:
 the bytes go to a temporary file beside the target, are flushed to disk, and the temporary file is
 renamed over the target. These tests interrupt that (a failing rename, a disk that fills midway, a
 Ctrl-C) and check that the previous file is intact and no temporary file is left; then they fly
@@ -35,7 +35,7 @@ class Interrupted(Exception):
 
 
 class _FailingOs:
-    """``os`` for :mod:`_common`, with one function replaced by a failure (after ``after`` calls)."""
+    """``os`` for ``_common``, with one function replaced by a failure (after ``after`` calls)."""
 
     def __init__(self, name: str, exc: BaseException, after: int = 0) -> None:
         self._name, self._exc, self._left = name, exc, after

@@ -1,6 +1,6 @@
 """A flight's kernels compile in two processes on a fresh cache, and compiling changes nothing.
 
-:mod:`lucontrol_env.envs.compile_ahead` has a second process compile the env's step while the
+``lucontrol_env.envs.compile_ahead`` has a second process compile the env's step while the
 caller compiles its policy and the start of a flight; ``compile_kernels`` of the env and of Lu's
 policies compile without flying. What is flown afterwards must be bit for bit what is flown
 without them.

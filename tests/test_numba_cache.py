@@ -1,9 +1,9 @@
 """The compile cache is keyed on the sources compiled code can see, and on nothing else.
 
 Numba freezes module constants into machine code (the state envelope of
-:mod:`lucontrol_env.model.state`, say) and checks only each function's own file, so the cache
+``lucontrol_env.model.state``, say) and checks only each function's own file, so the cache
 directory is named by a hash of the compiled modules' import closure
-(:func:`lucontrol_env._numba_cache.source_hash`): editing such a constant must start a new
+(``lucontrol_env._numba_cache.source_hash``): editing such a constant must start a new
 cache, editing a command's help text must not.
 """
 

@@ -1,11 +1,11 @@
 """One owner per parameter, shown by behaviour: change it in its one module and everyone follows.
 
-* The actuator limits: :meth:`lucontrol_env.sim.action.ActionMap.of` is the one reader of an
+* The actuator limits: ``lucontrol_env.sim.action.ActionMap.of`` is the one reader of an
   airframe's limits. Flying with ``ActionMap.of`` changed to narrower limits must give exactly the
   flight that an airframe with those limits gives: the single and the vector env, and every
   scripted policy (a module that read the limits elsewhere would fly the old ones in one of the
   two and the flights would part).
-* The default control interval: :data:`lucontrol_env.envs.config.DEFAULT_CONTROL_DT_S`, changed
+* The default control interval: ``lucontrol_env.envs.config.DEFAULT_CONTROL_DT_S``, changed
   in a copy of the sources, is the interval of the single and the vector env, of the policies
   that fly the env default and of the command line.
 """

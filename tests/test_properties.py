@@ -7,8 +7,8 @@ rates, wind and aerodynamic scale; the invariants:
   finite;
 * every episode runs to the end of its reference (truncated) or terminates with a named reason;
 * a perturbation beyond its documented range is a ValueError naming the key;
-* table look-ups beyond an edge hold the edge value (:mod:`lucontrol_env.model.interp`,
-  :mod:`lucontrol_env.model.airframe`), so the model never extrapolates;
+* table look-ups beyond an edge hold the edge value (``lucontrol_env.model.interp``,
+  ``lucontrol_env.model.airframe``), so the model never extrapolates;
 * no thrust from nothing: with idle throttle and level attitude the aircraft decelerates, and the
   specific energy ``E_s = h + V^2 / (2 g)`` never rises faster than the available thrust power
   ``V T / W`` allows.
@@ -442,7 +442,7 @@ def test_idle_throttle_at_level_attitude_decelerates(altitude, mach, alpha_deg, 
     30,000 ft. Higher up the published F100 deck's idle net thrust grows against the thin air's
     drag (1,360 lbf per engine at 50,000 ft, Mach 0.6, 1.7 x scaled): at 50,000 ft, Mach 0.6 and
     zero-lift angle of attack an idling aircraft gains 2.8 ft/s^2, which
-    :func:`test_idle_thrust_is_below_military_thrust_everywhere` bounds instead."""
+    ``test_idle_thrust_is_below_military_thrust_everywhere`` bounds instead."""
     v = mach * speed_of_sound_fps(altitude)
     x = np.array([v, alpha_deg * DEG, alpha_deg * DEG, 0.0, altitude, 0.0])
     u = np.array([stab_deg * DEG, AIRFRAME.throttle_min_deg])

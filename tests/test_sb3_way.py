@@ -66,7 +66,7 @@ def sb3_episodes(name: str, seed: int, n_episodes: int, max_steps: int | None) -
 
 
 def own_episodes(name: str, seed: int, n_episodes: int, max_steps: int | None) -> list[dict]:
-    """Fly ``name`` through LuControl's loader (:func:`load_pretrained`) and rollout."""
+    """Fly ``name`` through LuControl's loader (``load_pretrained``) and rollout."""
     policy = load_pretrained(name)
     meta = pretrained_info(name)
     env = gym.make(

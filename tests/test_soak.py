@@ -113,7 +113,7 @@ def soak(n_steps: int, seed: int = 0) -> dict:
 
 
 def run_soak(n_steps: int) -> dict:
-    """:func:`soak` in a fresh interpreter with Numba's allocation statistics enabled."""
+    """``soak`` in a fresh interpreter with Numba's allocation statistics enabled."""
     env = dict(os.environ, NUMBA_NRT_STATS="1")
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO), env.get("PYTHONPATH")]))
     code = (

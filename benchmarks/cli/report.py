@@ -99,13 +99,13 @@ def _learning_curves(args: argparse.Namespace) -> int:
     atomic_write_text(out / "learning_curves.json", json.dumps(tasks, indent=1) + "\n")
     learning_curves.plot_curves(tasks, out / "learning_curves.png")
     for env_id, t in tasks.items():
-        c = t["curve"]
         bound = t["oracle"]["E_max_ft"] if t["oracle"] else float("nan")
-        print(
-            f"{env_id}: {t['n_runs']} seeds, final evaluation E_max IQM {c['iqm'][-1]:,.1f} ft "
-            f"[{c['low'][-1]:,.1f}, {c['high'][-1]:,.1f}] at {c['timesteps'][-1]:,.0f} steps "
-            f"(oracle {bound:,.1f} ft)"
-        )
+        for name, f in t.get("final", {}).get("cases", {}).items():
+            print(
+                f"{env_id} {name}: E_max IQM {f['E_max_iqm_ft']:,.1f} ft "
+                f"[{f['E_max_ci_ft'][0]:,.1f}, {f['E_max_ci_ft'][1]:,.1f}] over seeds "
+                f"{t['seeds']} (oracle {bound:,.1f} ft); Mach error IQM {f['max_mach_error_iqm']:.4f}"
+            )
     sys.stderr.write(f"wrote {out / 'learning_curves.json'}, {out / 'learning_curves.png'}\n")
     return 0
 

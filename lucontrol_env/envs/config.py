@@ -1,9 +1,9 @@
-"""The one owner of every environment parameter: :class:`FlightConfig`, built and checked once.
+"""The one owner of every environment parameter: ``FlightConfig``, built and checked once.
 
-The single environment and the vector environment both take a :class:`FlightConfig` (the vector
-env's lanes all fly one); a new parameter is one field here, its check in :meth:`FlightConfig.build`,
-and, if the compiled step needs it, one field of :class:`~lucontrol_env.sim.core.FlightSetup`.
-:meth:`FlightConfig.draw_episode` picks one episode's perturbation, wind and aero scale (the
+The single environment and the vector environment both take a ``FlightConfig`` (the vector
+env's lanes all fly one); a new parameter is one field here, its check in ``FlightConfig.build``,
+and, if the compiled step needs it, one field of ``FlightSetup``.
+``FlightConfig.draw_episode`` picks one episode's perturbation, wind and aero scale (the
 randomisation, then the reset options), for one env or for each lane of a vector env.
 """
 
@@ -19,7 +19,7 @@ from gymnasium import spaces
 from lucontrol_env.model.airframe import Airframe, load_airframe
 from lucontrol_env.model.state import IH, STATE_LOWER, STATE_UPPER
 from lucontrol_env.model.wind import WindProfile, make_wind
-from lucontrol_env.sim.action import N_ACTIONS
+from lucontrol_env.sim.action import ACTION_BOUND, N_ACTIONS
 from lucontrol_env.sim.core import FlightSetup
 from lucontrol_env.sim.kernel import GROUND_ALTITUDE_FT
 from lucontrol_env.sim.observation import OBS_BOUND, OBS_DIM
@@ -169,7 +169,7 @@ def _positive_or_zero(value: float | None, name: str) -> float:
 
 @dataclass(frozen=True)
 class FlightConfig:
-    """Everything one environment flies, checked (build it with :meth:`build`).
+    """Everything one environment flies, checked (build it with ``build``).
 
     Attributes:
         reference: The reference trajectory (and nominal initial state).
@@ -287,7 +287,7 @@ def single_spaces() -> tuple[spaces.Box, spaces.Box]:
     space (float32 [-1, 1]^2)."""
     return (
         spaces.Box(-OBS_BOUND, OBS_BOUND, shape=(OBS_DIM,), dtype=np.float32),
-        spaces.Box(-1.0, 1.0, shape=(N_ACTIONS,), dtype=np.float32),
+        spaces.Box(-ACTION_BOUND, ACTION_BOUND, shape=(N_ACTIONS,), dtype=np.float32),
     )
 
 
