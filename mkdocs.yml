@@ -107,6 +107,7 @@ nav:
       - NMPC and the oracle: oracle.md
       - Lu III on point-to-point tasks: lu3_diagnosis.md
       - Reinforcement learning: guide/rl.md
+      - Learned agents on the Challenge tasks: guide/challenge_agents.md
       - Speed: guide/speed.md
       - Guarantees: guide/guarantees.md
       - Ray: guide/ray.md

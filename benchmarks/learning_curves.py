@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from baselines.pretrained import pretrained_info, pretrained_names
 from benchmarks.leaderboard.flights import fly_cases
 from benchmarks.leaderboard.seed_stats import interval_estimates
 from lucontrol_env.figures import pyplot
@@ -34,22 +35,44 @@ from lucontrol_env.tasks.suites import SUITES, Case
 LEADERBOARD_FILE = Path(__file__).resolve().parents[1] / "docs" / "leaderboard" / "leaderboard.json"
 
 
-def run_info(run_dir: str | Path) -> dict[str, Any]:
-    """A run's env id, seed and folder (from its ``config.json``)."""
-    run = Path(run_dir)
+def run_info(source: str | Path) -> dict[str, Any]:
+    """Env id, seed, model file and metrics file of a training run folder or a shipped agent's
+    name (its ``NAME_metrics.npz`` is the run's ``eval/metrics.npz``, shipped with it)."""
+    meta = pretrained_info(str(source))
+    if meta is not None and "path" in meta:
+        model = Path(meta["path"])
+        return {
+            "env_id": meta["env_id"], "seed": int(meta["seed"]), "run": str(source),
+            "model": str(model), "metrics": str(model.with_name(model.stem + "_metrics.npz")),
+        }  # fmt: skip
+    run = Path(source)
+    if not (run / "config.json").is_file():
+        raise ValueError(f"{source} is neither a training run folder nor a shipped agent")
     config = json.loads((run / "config.json").read_text())
     env_id = config.get("env_id") or config.get("env_ids", ["?"])[0]
-    return {"env_id": env_id, "seed": int(config.get("seed", 0)), "run": str(run)}
+    return {
+        "env_id": env_id, "seed": int(config.get("seed", 0)), "run": str(run),
+        "model": str(run / "model.zip"), "metrics": str(run / "eval" / "metrics.npz"),
+    }  # fmt: skip
 
 
-def run_metrics(run_dir: str | Path) -> dict[str, Any] | None:
+def expand_sources(sources: list[str]) -> list[str]:
+    """Training run folders and shipped agents, a shipped seed group standing for its members."""
+    out: list[str] = []
+    for s in sources:
+        group = [n for n in pretrained_names() if (pretrained_info(n) or {}).get("group") == s]
+        out += group if group and pretrained_info(s) is None else [s]
+    return out
+
+
+def run_metrics(source: str | Path) -> dict[str, Any] | None:
     """``run_info`` with the evaluation metrics (``timesteps`` (K,), ``E_max_ft`` (K,
     episodes), ``max_mach_error``, ``crashed``, ``departed``); ``None`` if the run recorded none."""
-    path = Path(run_dir) / "eval" / "metrics.npz"
-    if not path.is_file():
+    info = run_info(source)
+    if not Path(info["metrics"]).is_file():
         return None
-    with np.load(path) as saved:
-        return {**run_info(run_dir), **{k: saved[k] for k in saved.files}}
+    with np.load(info["metrics"]) as saved:
+        return {**info, **{k: saved[k] for k in saved.files}}
 
 
 def oracle_bound(env_id: str, bounds_file: str | Path = BOUNDS_FILE) -> dict[str, float] | None:
@@ -105,10 +128,20 @@ def plot_curves(tasks: dict[str, dict[str, Any]], path: str | Path) -> None:
         if c is None:
             continue
         steps = np.asarray(c["timesteps"]) / 1e6
-        ax.plot(steps, c["iqm"], color="C0", label=f"{t['label']} IQM ({t['n_runs']} seeds)")
+        ax.plot(
+            steps, c["iqm"], color="C0",
+            label=f"{t['label']} evaluations, training family (IQM, {t['n_runs']} seeds)",
+        )  # fmt: skip
         ax.fill_between(steps, c["low"], c["high"], color="C0", alpha=0.25, label="95 % interval")
+        nominal = (t.get("final") or {}).get("cases", {}).get("nominal")
+        if nominal:
+            iqm, (lo, hi) = nominal["E_max_iqm_ft"], nominal["E_max_ci_ft"]
+            ax.errorbar(
+                [steps[-1]], [iqm], yerr=[[iqm - lo], [hi - iqm]], fmt="o", color="C2",
+                capsize=4, label="final models, nominal start (IQM, 95 %)",
+            )  # fmt: skip
         if t.get("oracle"):
-            ax.axhline(t["oracle"]["E_max_ft"], color="k", ls="--", label="oracle bound")
+            ax.axhline(t["oracle"]["E_max_ft"], color="k", ls="--", label="oracle bound (nominal)")
         if t.get("best_scripted"):
             b = t["best_scripted"]
             ax.axhline(b["E_max_ft"], color="C3", ls=":", label=f"best scripted ({b['name']})")
@@ -123,12 +156,12 @@ def plot_curves(tasks: dict[str, dict[str, Any]], path: str | Path) -> None:
     plt.close(fig)
 
 
-def summarise(run_dirs: list[str | Path], fly_final: bool = True) -> dict[str, dict[str, Any]]:
+def summarise(sources: list[str], fly_final: bool = True) -> dict[str, dict[str, Any]]:
     """Per env id: its runs (seeds), the E_max and Mach-error curves, the final evaluation's
     E_max per seed (median over its episodes), the oracle's bound, the best scripted entry and
     (``fly_final``) ``final_flights``."""
     by_env: dict[str, list[dict[str, Any]]] = {}
-    for d in run_dirs:
+    for d in expand_sources(sources):
         info = run_info(d)
         by_env.setdefault(info["env_id"], []).append(info)
     out: dict[str, dict[str, Any]] = {}
@@ -139,6 +172,7 @@ def summarise(run_dirs: list[str | Path], fly_final: bool = True) -> dict[str, d
         out[env_id] = {
             "label": "PPO",
             "runs": [r["run"] for r in infos],
+            "models": [r["model"] for r in infos],
             "seeds": [r["seed"] for r in infos],
             "n_runs": len(with_metrics),
             "curve_seeds": [r["seed"] for r in with_metrics],
@@ -148,7 +182,7 @@ def summarise(run_dirs: list[str | Path], fly_final: bool = True) -> dict[str, d
             "best_scripted": best_scripted(task) if env_id.startswith("LuChallenge") else None,
         }
         if fly_final:
-            out[env_id]["final"] = final_flights(out[env_id]["runs"])
+            out[env_id]["final"] = final_flights(env_id, out[env_id]["models"])
     return out
 
 
@@ -164,14 +198,13 @@ def final_cases(env_id: str) -> list[Case]:
     return cases + [Case(env_id, c.name, dict(c.perturbation)) for c in SUITES["table1"]]
 
 
-def final_flights(runs: list[str]) -> dict[str, Any]:
-    """Each run's ``model.zip`` flown on ``final_cases`` (the leaderboard's flying code), with
-    the IQM and 95 % interval over the runs of E_max per case."""
-    env_id = run_info(runs[0])["env_id"]
+def final_flights(env_id: str, models: list[str]) -> dict[str, Any]:
+    """Each final model flown on ``final_cases`` (the leaderboard's flying code), with the IQM
+    and 95 % interval over the models (seeds) of E_max per case."""
     cases = final_cases(env_id)
     per_run = []
-    for run in runs:
-        _, results = fly_cases(str(Path(run) / "model.zip"), env_id, cases)
+    for model in models:
+        _, results = fly_cases(model, env_id, cases)
         per_run.append([r.metrics for r in results])
     out: dict[str, Any] = {"env_id": env_id, "cases": {}}
     for j, case in enumerate(cases):
@@ -191,3 +224,56 @@ def final_flights(runs: list[str]) -> dict[str, Any]:
             ),
         }
     return out
+
+
+def markdown(tasks: dict[str, dict[str, Any]], command: str) -> str:
+    """The learning-curve report as a Markdown page (the figure beside it)."""
+    lines = [
+        "# Learned agents on the Challenge tasks: learning curves and final flights",
+        "",
+        f"Made by `{command}` (`benchmarks/learning_curves.py`). The curves: IQM over seeds x "
+        "evaluation episodes of E_max at each evaluation step, with its 95 % stratified-bootstrap "
+        "interval (rliable); the evaluation episodes are drawn from the training family "
+        "(randomised starts, wind, aero scale), so their E_max includes the initial offsets. The "
+        "lines are the oracle's bound and the best scripted entry's E_max on the nominal start.",
+        "",
+        "![learning curves](learning_curves.png)",
+    ]
+    for env_id, t in tasks.items():
+        o = t["oracle"]
+        b = t["best_scripted"]
+        lines += [
+            "",
+            f"## {env_id}",
+            "",
+            f"Seeds {t['seeds']} (curves from seeds {t['curve_seeds']}); oracle bound: E_max "
+            + (f"{o['E_max_ft']:,.1f} ft, Mach error {o['max_mach_error']:.4f}" if o else "none")
+            + (
+                f"; best scripted entry `{b['name']}`: E_max {b['E_max_ft']:,.1f} ft, Mach error "
+                f"{b['max_mach_error']:.4f}"
+                if b
+                else ""
+            )
+            + ".",
+        ]
+        final = t.get("final")
+        if not final:
+            continue
+        lines += [
+            "",
+            "Each seed's final model flown on the case (deterministic); IQM [95 % interval] over "
+            "the seeds.",
+            "",
+            "| case | E_max per seed, ft | E_max IQM [95 %], ft | x oracle | Mach error per seed "
+            "| failed |",
+            "|---|---|---|---|---|---|",
+        ]
+        for name, f in final["cases"].items():
+            ratio = f"{f['E_max_iqm_ft'] / o['E_max_ft']:.2f}" if o else "-"
+            lines.append(
+                f"| {name} | {', '.join(f'{x:,.1f}' for x in f['E_max_ft'])} | "
+                f"{f['E_max_iqm_ft']:,.1f} [{f['E_max_ci_ft'][0]:,.1f}, {f['E_max_ci_ft'][1]:,.1f}] "
+                f"| {ratio} | {', '.join(f'{x:.4f}' for x in f['max_mach_error'])} | "
+                f"{sum(f['failed'])} |"
+            )
+    return "\n".join(lines) + "\n"

@@ -4,7 +4,8 @@
     lucontrol ship --reevaluate NAME [NAME ...]
     lucontrol ship --family NAME MEMBER [MEMBER ...] [--group G]
 
-writes ``NAME.zip``, ``NAME_vecnormalize.pkl`` (if any) and ``NAME.json``: the run's ``model.json``
+writes ``NAME.zip``, ``NAME_vecnormalize.pkl`` (if any), ``NAME_metrics.npz`` (the run's
+evaluations, if any: its learning curve) and ``NAME.json``: the run's ``model.json``
 (command, seed, timesteps, wall time, library versions, env kwargs, hyperparameters) plus
 ``name``, ``aliases``, ``group``, ``sb3_env`` (the id and kwargs of the agent's own env, see
 ``baselines.pretrained.sb3_env``) and ``eval``: the shipped files flown (through
@@ -71,6 +72,9 @@ def ship_run(
     stats = run / "model_vecnormalize.pkl"
     if stats.is_file():
         shutil.copyfile(stats, dest / f"{name}_vecnormalize.pkl")
+    metrics = run / "eval" / "metrics.npz"  # the learning curve (benchmarks.learning_curves)
+    if metrics.is_file():
+        shutil.copyfile(metrics, dest / f"{name}_metrics.npz")
     meta.update(name=name, aliases=list(aliases), group=group, run_name=run.name)
     meta.pop("config", None)
     meta["sb3_env"] = sb3_env(meta)

@@ -98,6 +98,8 @@ def _learning_curves(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "learning_curves.json", json.dumps(tasks, indent=1) + "\n")
     learning_curves.plot_curves(tasks, out / "learning_curves.png")
+    command = f"lucontrol report learning-curves {' '.join(args.runs)} --out {args.out}"
+    atomic_write_text(out / "LEARNING_CURVES.md", learning_curves.markdown(tasks, command))
     for env_id, t in tasks.items():
         bound = t["oracle"]["E_max_ft"] if t["oracle"] else float("nan")
         for name, f in t.get("final", {}).get("cases", {}).items():
@@ -174,7 +176,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "learning-curves", help=_first_line(learning_curves.__doc__),
         description=learning_curves.__doc__,
     )  # fmt: skip
-    r.add_argument("runs", nargs="+", help="run folders of lucontrol train (grouped by env id)")
+    r.add_argument(
+        "runs", nargs="+",
+        help="run folders of lucontrol train, shipped agents or their seed groups (by env id)",
+    )  # fmt: skip
     r.add_argument("--out", required=True, help="folder of learning_curves.json and .png")
     r.set_defaults(func=_learning_curves)
 

@@ -155,3 +155,44 @@ def score_lines(result: dict[str, Any], titles: dict[str, str]) -> list[str]:
             + " |"
         )
     return lines
+
+
+def headline_lines(result: dict[str, Any], titles: dict[str, str]) -> list[str]:
+    """Markdown: per oracle suite, the best entry by its suite score, the best learned entry
+    trained for the suite, and the reference entry, with their scores and failed flights."""
+    scores = result.get("overall_score")
+    if not scores:
+        return []
+    by_name = {e["name"]: e for e in result["entries"]}
+    ref = result["config"].get("reference_entry")
+    oracle_suites = list(next(iter(scores.values()))["suites"])
+    lines = [
+        "",
+        "## Headline by the overall score",
+        "",
+        f"Overall: `{result['ranking']['overall'][0]}` leads. Per oracle suite, its score (1 = the "
+        "oracle; lower is better) and failed flights:",
+        "",
+        "| suite | best entry | best learned entry trained for it | reference |",
+        "|---|---|---|---|",
+    ]
+
+    def cell(name: str | None, suite: str) -> str:
+        if name is None:
+            return "none"
+        s = scores[name]["suites"].get(suite)
+        failed = by_name[name]["suites"][suite].get("n_failed", 0)
+        return f"`{name}` {_num(s)} ({failed} failed)"
+
+    for suite in oracle_suites:
+        flown = [n for n in scores if scores[n]["suites"].get(suite) is not None]
+        best = min(flown, key=lambda n: scores[n]["suites"][suite], default=None)
+        learned = [
+            n for n in flown if by_name[n]["kind"] == "learned" and trained_for(by_name[n], suite)
+        ]
+        best_learned = min(learned, key=lambda n: scores[n]["suites"][suite], default=None)
+        lines.append(
+            f"| {titles.get(suite, suite)} | {cell(best, suite)} | {cell(best_learned, suite)} | "
+            f"{cell(ref if ref in flown else None, suite)} |"
+        )
+    return lines

@@ -11,7 +11,7 @@ import numpy as np
 
 from benchmarks.leaderboard.config import SUITE_TITLES
 from benchmarks.leaderboard.oracle_scores import oracle_lines
-from benchmarks.leaderboard.overall_score import score_lines
+from benchmarks.leaderboard.overall_score import headline_lines, score_lines
 from benchmarks.leaderboard.seed_stats import performance_profile_figure, seed_statistics
 from lucontrol_env.io import atomic_write_bytes, atomic_write_text, to_jsonable
 
@@ -87,7 +87,7 @@ def markdown(result: dict[str, Any]) -> str:
     if notes:
         lines += ["", "n/a (the entry cannot fly the suite):", ""]
         lines += [f"[^{k}]: {n[2:]}" for k, n in enumerate(notes, 1)]
-    lines += score_lines(result, SUITE_TITLES)
+    lines += score_lines(result, SUITE_TITLES) + headline_lines(result, SUITE_TITLES)
     lines += _headline_lines(result) + _iqm_lines(result) + _seed_lines(result)
     lines += oracle_lines(result)
     lines += _compute_lines(result)
@@ -304,7 +304,10 @@ def readme_section(result: dict[str, Any]) -> str:
     oracle = oracle_lines(result)
     if oracle:
         parts += ["", "\n".join("#" + x if x.startswith("#") else x for x in oracle).strip()]
-    head = _headline_lines(result)
+    score = score_lines(result, SUITE_TITLES)
+    if score:
+        parts += ["", "#" + "\n".join(score).strip()]
+    head = headline_lines(result, SUITE_TITLES) or _headline_lines(result)
     if head:
         parts += ["", "#" + "\n".join(head).strip()]
     seeds = _seed_lines(result)
