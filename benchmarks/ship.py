@@ -76,6 +76,8 @@ def ship_run(
     if metrics.is_file():
         shutil.copyfile(metrics, dest / f"{name}_metrics.npz")
     meta.update(name=name, aliases=list(aliases), group=group, run_name=run.name)
+    if meta.get("timesteps") and meta.get("wall_time_s"):  # training speed, wall clock
+        meta["steps_per_s"] = float(meta["timesteps"]) / float(meta["wall_time_s"])
     meta.pop("config", None)
     meta["sb3_env"] = sb3_env(meta)
     meta_path = dest / f"{name}.json"
