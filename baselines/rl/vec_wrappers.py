@@ -16,6 +16,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs
 
 from baselines.rl.wrappers import (
     INCREMENT_GAIN,
+    AccelerationReward,
     TrainingReward,
     TrainingRewardWide,
     WideSpeedReward,
@@ -119,6 +120,12 @@ class VecWideSpeedReward(VecEnvWrapper):
         return obs, shaped.astype(np.float32), dones, infos
 
 
+class VecAccelerationReward(VecWideSpeedReward):
+    """``baselines.rl.wrappers.AccelerationReward`` for a VecEnv."""
+
+    TERMS = AccelerationReward.TERMS
+
+
 #: Per-env wrapper (class name) -> its batched version (``None``: nothing to do on the vector env,
 #: whose infos carry ``episode_metrics`` already).
 VEC_EQUIVALENTS: dict[str, type[VecEnvWrapper] | None] = {
@@ -126,5 +133,6 @@ VEC_EQUIVALENTS: dict[str, type[VecEnvWrapper] | None] = {
     "TrainingReward": VecTrainingReward,
     "TrainingRewardWide": VecTrainingRewardWide,
     "WideSpeedReward": VecWideSpeedReward,
+    "AccelerationReward": VecAccelerationReward,
     "EpisodeMetricsInfo": None,
 }

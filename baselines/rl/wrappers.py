@@ -24,6 +24,7 @@ __all__ = [
     "TrainingReward",
     "TrainingRewardWide",
     "WideSpeedReward",
+    "AccelerationReward",
     "episode_metric_means",
     "incremental_to_env_action",
     "tracking_reward",
@@ -116,6 +117,20 @@ class WideSpeedReward(gym.Wrapper):
             truncated,
             info,
         )
+
+
+class AccelerationReward(WideSpeedReward):
+    """:class:`WideSpeedReward` with a stronger, wider speed term, for a task that accelerates far
+    (Challenge task 3, Mach 0.5 to 1.4 at 30,000 ft: about 550 ft/s):
+
+        r = r_env + 0.5 exp(-|e_V| / 600 ft/s).
+
+    With ``WideSpeedReward``'s term (slope 9e-5 per ft/s at 600 ft/s of error) PPO held Mach 0.57
+    and altitude (E_max 6,720 ft, Mach error 0.83 on the nominal start, seed 0, 3 M steps); this
+    one's slope there is 3e-4 per ft/s.
+    """
+
+    TERMS = ((IV, 0.5, 600.0),)
 
 
 def tracking_reward(

@@ -8,8 +8,9 @@
 # baselines/rl/wrappers.py); control_dt_s = 0.1 s; randomisation "paper" (Tables 1-2's initial
 # perturbations, the paper's wind with probability 1/2, one aero scale in 0.7-1.3 per episode).
 # The reward: the env's own (its altitude, pitch, speed and smoothness terms and the crash
-# penalty), not the climb's shaped TrainingReward; on tasks 2 and 3, which fly at or accelerate to
-# Mach 1.4, plus WideSpeedReward's wide speed term (the env's is flat beyond ~100 ft/s of error).
+# penalty), not the climb's shaped TrainingReward; on task 2 (Mach 1.4 at 40,000 ft) plus
+# WideSpeedReward's wide speed term (the env's is flat beyond ~100 ft/s of error), on task 3 (Mach
+# 0.5 to 1.4) AccelerationReward's stronger and wider one.
 # normalize: observations by running mean/std, rewards by the running return std.
 
 LuChallenge1-v0: &ppo-challenge
@@ -45,4 +46,8 @@ LuChallenge2-v0: &ppo-challenge-speed
     - baselines.rl.wrappers.EpisodeMetricsInfo
 
 LuChallenge3-v0:
-  <<: *ppo-challenge-speed
+  <<: *ppo-challenge
+  env_wrapper:
+    - baselines.rl.wrappers.IncrementalAction
+    - baselines.rl.wrappers.AccelerationReward
+    - baselines.rl.wrappers.EpisodeMetricsInfo
