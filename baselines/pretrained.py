@@ -110,10 +110,16 @@ def family_names() -> list[str]:
 
 
 def entry_names() -> list[str]:
-    """The shipped agents as leaderboard entries: each family once, each model that is no
-    family's member once (no aliases)."""
-    members = {m for f in family_names() for m in _catalogue()[f]["tasks"].values()}
-    return sorted(family_names() + [n for n in pretrained_names() if n not in members])
+    """The shipped agents as leaderboard entries: each family once, and each model that is
+    neither a family's member nor in the seed group of one (a seed of a task whose other tasks'
+    agents are not shipped), without aliases."""
+    cat = _catalogue()
+    members = {m for f in family_names() for m in cat[f]["tasks"].values()}
+    groups = {cat[m].get("group") for m in members if m in cat} - {None}
+    return sorted(
+        family_names()
+        + [n for n in pretrained_names() if n not in members and cat[n].get("group") not in groups]
+    )
 
 
 def family_member(name: str, env_id: str) -> str:
