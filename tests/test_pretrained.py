@@ -146,3 +146,21 @@ def test_cli_bad_model_file_exits_2_with_one_line(kind, tmp_path, capsys):
     assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("lucontrol fly: error:")
+
+
+def test_a_family_flies_each_task_with_its_own_agent_and_refuses_the_others():
+    from baselines.pretrained import family_names
+
+    families = family_names()
+    assert families, "no family of one agent per task is shipped"
+    for family in families:
+        tasks = pretrained_info(family)["tasks"]
+        for env_id, member in tasks.items():
+            env = gym.make(env_id, control_dt_s=pretrained_info(member)["control_dt_s"])
+            obs, _ = env.reset(seed=2)
+            a, _ = make_policy(family, env_id).predict(obs)
+            b, _ = make_policy(member, env_id).predict(obs)
+            assert np.array_equal(a, b), (family, env_id)
+            assert pretrained_info(member)["env_id"] == env_id
+        with pytest.raises(ValueError, match="one agent per task, trained for"):
+            make_policy(family, "LuClimb-v0")
