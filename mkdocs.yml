@@ -115,7 +115,8 @@ nav:
       - Reproducing the paper: guide/reproduction.md
       - The reproduction report: reproduction/REPRODUCTION.md
       - Leaderboard: leaderboard/index.md
-      - Entering the leaderboard: leaderboard/entries.md
+      - Challenge agents, learning curves: learning_curves/LEARNING_CURVES.md
+      - Entering the leaderboard: entering-the-leaderboard.md
   - Project:
       - Versions: versions.md
       - Changelog: changelog.md

@@ -120,7 +120,7 @@ class WideSpeedReward(gym.Wrapper):
 
 
 class AccelerationReward(WideSpeedReward):
-    """:class:`WideSpeedReward` with a stronger, wider speed term, for a task that accelerates far
+    """``WideSpeedReward`` with a stronger, wider speed term, for a task that accelerates far
     (Challenge task 3, Mach 0.5 to 1.4 at 30,000 ft: about 550 ft/s):
 
         r = r_env + 0.5 exp(-|e_V| / 600 ft/s).

@@ -48,7 +48,7 @@ def leaderboard_page() -> str:
                 figures += [f"![{s}: {what}]({kind}_{s}.png)", ""]
     intro = (
         "The committed output of `lucontrol leaderboard` (`docs/leaderboard/leaderboard.json`), "
-        "rendered at build time; [how to enter a policy](entries.md).\n\n"
+        "rendered at build time; [how to enter a policy](../entering-the-leaderboard.md).\n\n"
         + (Path(__file__).with_name("leaderboard_intro.md")).read_text()
         + "\n"
     )
