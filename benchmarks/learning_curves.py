@@ -19,6 +19,7 @@ and gives per case the E_max and Mach error of every seed and their IQM with its
 
 from __future__ import annotations
 
+import io
 import json
 from pathlib import Path
 from typing import Any
@@ -29,6 +30,7 @@ from baselines.pretrained import pretrained_info, pretrained_names
 from benchmarks.leaderboard.flights import fly_cases
 from benchmarks.leaderboard.seed_stats import interval_estimates
 from lucontrol_env.figures import pyplot
+from lucontrol_env.io import atomic_write_bytes
 from lucontrol_env.tasks.point_to_point_suite import BOUNDS_FILE
 from lucontrol_env.tasks.suites import SUITES, Case
 
@@ -152,7 +154,9 @@ def plot_curves(tasks: dict[str, dict[str, Any]], path: str | Path) -> None:
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=120)
+    atomic_write_bytes(path, buf.getvalue())
     plt.close(fig)
 
 

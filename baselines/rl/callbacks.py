@@ -95,15 +95,14 @@ class ResumableEvalCallback(EvalCallback):
         """``metrics.npz``: the paper's metrics of every evaluation episode, written atomically."""
         if self.log_path is None:
             return
-        final = Path(self.log_path).with_name("metrics.npz")
-        tmp = final.with_name(".metrics.tmp.npz")
         n = len(self.evaluations_metrics)
         arrays: dict[str, Any] = {
             k: np.array([row[k] for row in self.evaluations_metrics]) for k in self.EPISODE_METRICS
         }
         arrays["timesteps"] = np.array(self.evaluations_timesteps[-n:])
-        np.savez(tmp, **arrays)
-        os.replace(tmp, final)
+        buf = io.BytesIO()
+        np.savez(buf, **arrays)
+        atomic_write_bytes(Path(self.log_path).with_name("metrics.npz"), buf.getvalue())
 
     def _evaluate_and_save(self) -> bool:
         if self.log_path is None:
