@@ -360,12 +360,11 @@ def _apply_increment(
 @njit(cache=True)
 def control_one(
     m: ModelArrays, obs: np.ndarray, lower: np.ndarray, upper: np.ndarray, params: np.ndarray,
-    weights: np.ndarray, w: np.ndarray, delta_filter: np.ndarray, time_prev: np.ndarray,
-    start: bool, i: int, out_action: np.ndarray, out_delta: np.ndarray,
+    weights: np.ndarray, w: np.ndarray, i: int, out_action: np.ndarray, out_delta: np.ndarray,
 ) -> None:  # fmt: skip
     """Controllers I and III (the fixed horizon ``params[P_DELTA]``): the control of observation
     ``obs`` (row ``i`` of the batch) into ``out_action[i]`` ([-1, 1]^2, float32) and the horizon
-    into ``out_delta[i]``. (``delta_filter``, ``time_prev`` and ``start`` are controller II's.)"""
+    into ``out_delta[i]``."""
     ok = prepare_terms(m, obs, lower, upper, w)
     _apply_increment(
         w, lower, upper, params, weights, ok, params[P_DELTA], i, out_action, out_delta
@@ -404,12 +403,10 @@ def control_one_searched(
 
 
 @njit(cache=True, inline="always")
-def _fixed_range(m, obs, lower, upper, params, weights, delta_filter, time_prev, starts,
-                 lo, hi, out_action, out_delta):  # fmt: skip
+def _fixed_range(m, obs, lower, upper, params, weights, lo, hi, out_action, out_delta):  # fmt: skip
     w = np.zeros((N_WORK_ROWS, 9))
     for i in range(lo, hi):
-        control_one(m, obs[i], lower, upper, params, weights, w, delta_filter, time_prev,
-                    starts[i], i, out_action, out_delta)  # fmt: skip
+        control_one(m, obs[i], lower, upper, params, weights, w, i, out_action, out_delta)
 
 
 @njit(cache=True, inline="always")
@@ -425,8 +422,7 @@ def _searched_range(m, obs, lower, upper, params, weights, delta_filter, time_pr
 def control_batch_serial(m, obs, lower, upper, params, weights, delta_filter, time_prev, starts,
                          out_action, out_delta):  # fmt: skip
     """Controls of a batch ``obs`` (N, 40) in one thread; see ``control_one``."""
-    _fixed_range(m, obs, lower, upper, params, weights, delta_filter, time_prev, starts, 0,
-                 obs.shape[0], out_action, out_delta)  # fmt: skip
+    _fixed_range(m, obs, lower, upper, params, weights, 0, obs.shape[0], out_action, out_delta)
 
 
 @njit(cache=True, parallel=True)
@@ -436,8 +432,8 @@ def control_batch_parallel(m, obs, lower, upper, params, weights, delta_filter, 
     n = obs.shape[0]
     n_chunks = min(n, 256)
     for c in prange(n_chunks):
-        _fixed_range(m, obs, lower, upper, params, weights, delta_filter, time_prev, starts,
-                     c * n // n_chunks, (c + 1) * n // n_chunks, out_action, out_delta)  # fmt: skip
+        _fixed_range(m, obs, lower, upper, params, weights, c * n // n_chunks,
+                     (c + 1) * n // n_chunks, out_action, out_delta)  # fmt: skip
 
 
 @njit(cache=True)
