@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -41,6 +41,8 @@ class Flights:
         fly_s: Wall time of the flights from the first step to the last (s).
         history: With ``history_points``: each flight's ``(time_s, altitude_error_ft)`` arrays,
             the start, every ``stride``-th step and the last step.
+        call_s_per_lane: Each ``predict`` call's wall time divided by the lanes it computed
+            (s), one entry per vector step.
     """
 
     metrics: list[dict[str, Any]]
@@ -49,6 +51,7 @@ class Flights:
     predict_s: float
     fly_s: float
     history: list[tuple[np.ndarray, np.ndarray]] | None = None
+    call_s_per_lane: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 def fly_batch(
@@ -99,6 +102,7 @@ def fly_batch(
     state = None
     step = 0
     predict_s = 0.0
+    calls: list[float] = []
     start = time.perf_counter()
     while not done.all():
         if episode_start:
@@ -111,7 +115,9 @@ def fly_batch(
             if one_at_a_time or step > 0:
                 raise
             raise BatchRefused(str(exc)) from exc
-        predict_s += time.perf_counter() - tic
+        took = time.perf_counter() - tic
+        predict_s += took
+        calls.append(took / n)
         if done.any():  # a flight that ended flies on uncounted: its action must only be finite
             actions[done & ~np.isfinite(actions).all(axis=1)] = 0.0
         steps[~done] += 1
@@ -136,7 +142,7 @@ def fly_batch(
         history = [
             (np.array([r[0] for r in rows]), np.array([r[1] for r in rows])) for rows in hist
         ]
-    return Flights(metrics, steps, step, predict_s, fly_s, history)
+    return Flights(metrics, steps, step, predict_s, fly_s, history, np.asarray(calls))
 
 
 def _reset(

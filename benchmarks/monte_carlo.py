@@ -29,6 +29,7 @@ import numpy as np
 from tqdm import tqdm
 
 from baselines.lu import make_controller
+from baselines.nmpc import make_nmpc
 from benchmarks.flying import fly_batch
 from lucontrol_env.envs.config import DEFAULT_CONTROL_DT_S
 from lucontrol_env.envs.vector_env import make_vector_env
@@ -38,8 +39,9 @@ from lucontrol_env.tasks.scenarios import study_flight_seeds
 
 #: How a study seed becomes the flights' reset seeds (recorded with every result).
 SEEDING = "flight i: SeedSequence(seed).spawn(n)[i].generate_state(1, uint64)[0]"
-#: Batched policies this study accepts (their ``predict`` takes an (N, 40) observation batch).
-POLICIES = ("lu1", "lu2", "lu3", "lu3-qp")
+#: Batched policies this study accepts (their ``predict`` takes an (N, 40) observation batch):
+#: the Lu controllers and the NMPC (which solves its rows one after the other, about 3 ms each).
+POLICIES = ("lu1", "lu2", "lu3", "lu3-qp", "nmpc")
 
 
 def batched_monte_carlo(
@@ -58,7 +60,7 @@ def batched_monte_carlo(
     E_bar and E_max (ft) and whether it failed, in flight order.
 
     Raises:
-        ValueError: if ``n`` is not a positive integer, ``policy`` is not a Lu controller, or
+        ValueError: if ``n`` is not a positive integer, ``policy`` is not one of ``POLICIES``, or
             ``seed`` or ``first`` is not a non-negative integer.
     """
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
@@ -67,7 +69,10 @@ def batched_monte_carlo(
         raise ValueError(f"policy must be one of {', '.join(POLICIES)}; got {policy!r}")
     seeds = study_flight_seeds(seed, int(n), first)  # also checks seed and first
     venv = make_vector_env(int(n), env_id=env_id, randomisation="paper")
-    controller = make_controller(policy, env_id, venv)
+    if policy == "nmpc":
+        controller = make_nmpc(env_id, venv)
+    else:
+        controller = make_controller(policy, env_id, venv)
     bar = tqdm(total=n, desc=f"monte carlo {policy}", unit="flight") if progress else None
     flights = fly_batch(
         controller, venv, seeds, episode_start=False,

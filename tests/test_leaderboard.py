@@ -66,9 +66,12 @@ def test_compute_time_per_control_step_is_recorded_and_printed(tiny_result):
     assert set(compute) == {"trim-hold", "test_leaderboard:NOSE_DOWN"}
     for name, c in compute.items():
         assert c["policy_ms_per_step"] > 0.0, name
+        # The 99th percentile of single steps is at least their median (here: of the calls).
+        assert c["policy_ms_p99"] >= 0.5 * c["policy_ms_per_step"] > 0.0, name
     # trim-hold flies both Challenge cases to their 60 s end at 0.02 s: 2 x 3,000 steps.
     assert compute["trim-hold"]["control_steps"] == 6000
     assert "### Compute per control step" in markdown(tiny_result)
+    assert "| 99th percentile, ms |" in markdown(tiny_result)
 
 
 def test_crashes_rank_below_every_finished_flight(tiny_result):

@@ -139,7 +139,10 @@ def tracking_reward(
     """The tracking part of ``TrainingReward`` (or of ``terms``) for observation(s) (40,) or
     (N, 40): ``sum_k w_k exp(-|e_{i_k}| / scale_k)`` over the masked tracking errors."""
     e = np.abs(decode_observation(observation).error)
-    return sum(w * np.exp(-e[..., i] / scale) for i, w, scale in terms)
+    total = np.zeros(e.shape[:-1])
+    for i, w, scale in terms:
+        total = total + w * np.exp(-e[..., i] / scale)
+    return total
 
 
 class EpisodeMetricsInfo(gym.Wrapper):

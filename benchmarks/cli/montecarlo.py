@@ -93,10 +93,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add ``montecarlo``."""
     p = sub.add_parser(
         "montecarlo",
-        help="N randomised climbs of a Lu controller in one batched env (paper's ranges)",
+        help="N randomised climbs of a Lu controller or the NMPC in one batched env (paper's ranges)",
     )
     p.add_argument("--n", type=_positive_int, default=10_000, help="flights (default 10,000)")
-    p.add_argument("--policy", default="lu3", choices=POLICIES, help="Lu controller to fly")
+    p.add_argument("--policy", default="lu3", choices=POLICIES, help="Lu controller or nmpc to fly")
     p.add_argument("--seed", type=int, default=0, help="seed of the random starts")
     p.add_argument(
         "--out",

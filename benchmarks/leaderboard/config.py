@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from baselines.nmpc import PRIVILEGED
 from baselines.pretrained import entry_names
 from lucontrol_env.tasks.point_to_point_suite import point_to_point_cases
 from lucontrol_env.tasks.suites import monte_carlo, suite
@@ -23,6 +24,8 @@ SUITE_TITLES = {
 SCRIPTED_ENTRIES: tuple[str, ...] = (
     "lu1", "lu2", "lu3", "lu3-qp", "lu3-gamma", "nmpc", "open-loop",
 )  # fmt: skip
+#: Entries that read more than the observation, and what (marked "(preview)" on the leaderboard).
+PRIVILEGED_ENTRIES: dict[str, str] = {"nmpc": PRIVILEGED}
 CHUNK_SIZE = 25
 HISTORY_POINTS = 400
 

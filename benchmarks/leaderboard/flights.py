@@ -33,6 +33,10 @@ class FlightResult:
     #: ``benchmarks.leaderboard.runner``.
     steps: int = 0
     policy_s_per_step: float = 0.0
+    #: The chunk's compute time of single control steps (s), on its first flight only (empty on
+    #: the others): the policy's own per-flight solve times where it keeps them
+    #: (``policy.step_times_s``), else each ``predict`` call's time over its lanes.
+    step_times_s: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
 
     @property
     def failed(self) -> bool:
@@ -112,12 +116,17 @@ def _fly(
     )  # fmt: skip
     assert flights.history is not None
     per_step = flights.predict_s / max(1, int(flights.steps.sum()))
-    return [
+    own = getattr(policy, "step_times_s", None)
+    samples = np.asarray(own, dtype=np.float64) if own else flights.call_s_per_lane
+    out = [
         FlightResult(case.name, m, t, err, int(k), per_step)
         for case, m, (t, err), k in zip(
             cases, flights.metrics, flights.history, flights.steps, strict=True
         )
     ]
+    if out:
+        out[0].step_times_s = samples
+    return out
 
 
 def _options(case: Any) -> dict[str, Any]:

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from benchmarks.leaderboard.compute_report import compute_lines
 from benchmarks.leaderboard.config import SUITE_TITLES
 from benchmarks.leaderboard.oracle_scores import oracle_lines
 from benchmarks.leaderboard.overall_score import headline_lines, score_lines
@@ -83,46 +84,23 @@ def markdown(result: dict[str, Any]) -> str:
                 notes.append(f"- `{name}` on {SUITE_TITLES[s]}: {e['suites'][s]['reason']}")
                 cell = f"n/a[^{len(notes)}]"
             cells.append(cell)
-        lines.append(f"| {i} | `{name}` | {e['kind']} | {dt} | " + " | ".join(cells) + " |")
+        kind = e["kind"] + (" (preview)" if e.get("privileged") else "")
+        lines.append(f"| {i} | `{name}` | {kind} | {dt} | " + " | ".join(cells) + " |")
+    privileged = [
+        f"`{e['name']}` {e['privileged']}" for e in result["entries"] if e.get("privileged")
+    ]
+    if privileged:
+        lines += ["", "(preview): " + "; ".join(privileged) + "."]
     if notes:
         lines += ["", "n/a (the entry cannot fly the suite):", ""]
         lines += [f"[^{k}]: {n[2:]}" for k, n in enumerate(notes, 1)]
     lines += score_lines(result, SUITE_TITLES) + headline_lines(result, SUITE_TITLES)
     lines += _headline_lines(result) + _iqm_lines(result) + _seed_lines(result)
     lines += oracle_lines(result)
-    lines += _compute_lines(result)
+    lines += compute_lines(result)
     for s in suites:
         lines += _suite_lines(result, s)
     return "\n".join(lines) + "\n"
-
-
-def _compute_lines(result: dict[str, Any]) -> list[str]:
-    """Each entry's compute time per control step (wall clock of this run, not a ranked number)."""
-    compute = result.get("compute") or {}
-    if not compute:
-        return []
-    lines = [
-        "",
-        "### Compute per control step",
-        "",
-        "Time in the entry's `predict` per control step of one flight, over every flight of this "
-        "run (a batched call over N flights counts N steps; wall clock on this machine, so it "
-        "varies from run to run and is not part of the ranking).",
-        "",
-        "| entry | dt, s | ms per control step | real-time factor | control steps |",
-        "|---|---|---|---|---|",
-    ]
-    dts = {e["name"]: e["control_dt_s"] for e in result["entries"]}
-    for name in result["ranking"]["overall"]:
-        c = compute.get(name)
-        if c is None:
-            continue
-        dt = dts.get(name)
-        ms = c["policy_ms_per_step"]
-        factor = f"{1e3 * dt / ms:,.0f}" if dt and ms > 0 else "-"
-        dt_text = f"{dt:g}" if dt else "-"
-        lines.append(f"| `{name}` | {dt_text} | {ms:.3g} | {factor} | {c['control_steps']:,} |")
-    return lines
 
 
 def _headline_lines(result: dict[str, Any]) -> list[str]:

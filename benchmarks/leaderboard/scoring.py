@@ -12,7 +12,7 @@ import numpy as np
 from baselines.pretrained import pretrained_info
 from baselines.registry import POLICIES
 from baselines.sb3_loading import agent_label, read_metadata
-from benchmarks.leaderboard.config import SCRIPTED_ENTRIES
+from benchmarks.leaderboard.config import PRIVILEGED_ENTRIES, SCRIPTED_ENTRIES
 from benchmarks.leaderboard.flights import FlightResult
 from lucontrol_env.model.provenance import stamp_mismatch, warn_if_other_model
 
@@ -184,6 +184,8 @@ def entry_info(spec: str) -> dict[str, Any]:
     info: dict[str, Any] = {"name": spec, "kind": "user", "group": None}
     if spec in SCRIPTED_ENTRIES:
         info["kind"] = "scripted"
+        if spec in PRIVILEGED_ENTRIES:
+            info["privileged"] = PRIVILEGED_ENTRIES[spec]
         return info
     meta = _agent_metadata(spec)
     if pretrained_info(spec) is not None and meta is not None:
@@ -204,7 +206,8 @@ def entry_info(spec: str) -> dict[str, Any]:
 
 def compute_times(flights: dict[str, dict[str, list[FlightResult]]]) -> dict[str, Any]:
     """Per entry: its ``predict`` time per control step (ms, a mean over all its flights weighted
-    by their steps) and the control steps it was measured on."""
+    by their steps), the 99th percentile of single steps' times (ms; see
+    ``FlightResult.step_times_s``) and the control steps it was measured on."""
     out: dict[str, Any] = {}
     for spec, suites in flights.items():
         rows = [r for results in suites.values() for r in results]
@@ -212,4 +215,7 @@ def compute_times(flights: dict[str, dict[str, list[FlightResult]]]) -> dict[str
         if n:
             ms = 1e3 * sum(r.policy_s_per_step * r.steps for r in rows) / n
             out[spec] = {"policy_ms_per_step": ms, "control_steps": n}
+            samples = [r.step_times_s for r in rows if len(r.step_times_s)]
+            if samples:
+                out[spec]["policy_ms_p99"] = 1e3 * float(np.percentile(np.concatenate(samples), 99))
     return out

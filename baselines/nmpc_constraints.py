@@ -1,0 +1,205 @@
+"""State constraints of the NMPC policy, linearised along its prediction as rows of a QP.
+
+Along the predicted states ``x_{k+1}`` (end of interval ``k``, flown with ``u_k``), five quantities
+are kept inside limits:
+
+    ground clearance   h_{k+1} + tau min(0, h_dot)     >= h_ground + clearance
+    angle of attack    alpha_lo <= alpha_{k+1}         <= alpha_hi
+    Mach               M_{k+1} = V / a(h)              <= M_max
+    load factor        n_lo <= n_{k+1} = L / (m g)     <= n_hi,   L = qbar S CL(alpha, M, delta_H)
+    pitch rate         |q_{k+1}|                       <= q_max
+    pitch attitude     |theta_{k+1}|                   <= theta_max
+
+``h_dot = V sin(theta - alpha)``: a descent must keep ``tau`` seconds of sink above the floor, so
+the floor is approached no faster than ``exp(-t / tau)`` and a dive is pulled out before the ground
+is inside the horizon. ``n`` is the nominal model's (no aerodynamic scale). Each quantity ``c(x, u)`` is linearised by
+central differences, ``c(x + dx, u + du) ~ c + (dc/dx) dx + (dc/du) du``; with the condensed
+sensitivities ``dx_{k+1} = G_k dv`` and ``du_k = S dv_k`` of the scaled control increments ``dv``
+the row reads ``(dc/dx G_k + dc/du S E_k) dv <= limit - c``. Every row is divided by its kind's
+scale (``CONSTRAINT_SCALES``) so that the slack of one kind, ``s_j >= 0`` shared by all its rows
+(an L-infinity exact penalty ``rho s_j``), is in units of that scale.
+
+Default limits (``StateLimits``): 25 ft above the ground with ``tau = 2 s``; alpha in [-20, 30] deg (the tables span
+[-30, 90] deg and a flight below -30 deg has departed); Mach at most 2.4 (the tables end at 2.5);
+n in [-3, 7.33] (the climb oracle's bounds); |q| at most 40 deg/s; |theta| at most 80 deg (a
+flight beyond 180 deg has departed; short of energy, a tracking law would otherwise zoom over the
+top to hold the altitude).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from lucontrol_env.model.airframe import G_FPS2, ModelArrays, aero_coefficients
+from lucontrol_env.model.atmosphere import density_slug_ft3, speed_of_sound_fps
+from lucontrol_env.model.state import IALPHA, IH, IQ, ITHETA, IV
+
+_DEG = np.pi / 180.0
+#: The constrained quantities, in the order of the compiled function's output.
+QUANTITIES = ("altitude_ft", "alpha_rad", "mach", "load_factor", "q_rad_s", "theta_rad")
+C_H, C_ALPHA, C_MACH, C_N, C_Q, C_THETA = range(len(QUANTITIES))
+N_QUANTITIES = len(QUANTITIES)
+#: Slack kinds: (name, quantity, sign) with sign +1 for an upper and -1 for a lower limit.
+KINDS = (
+    ("ground", C_H, -1.0),
+    ("alpha_low", C_ALPHA, -1.0),
+    ("alpha_high", C_ALPHA, 1.0),
+    ("mach_high", C_MACH, 1.0),
+    ("load_factor_low", C_N, -1.0),
+    ("load_factor_high", C_N, 1.0),
+    ("q_low", C_Q, -1.0),
+    ("q_high", C_Q, 1.0),
+    ("theta_low", C_THETA, -1.0),
+    ("theta_high", C_THETA, 1.0),
+)
+#: Row scales per quantity (a violation of one scale costs one unit of slack).
+CONSTRAINT_SCALES = np.array([25.0, 2.0 * _DEG, 0.02, 0.5, 5.0 * _DEG, 5.0 * _DEG])
+#: Central-difference steps: state (V ft/s, alpha, theta, q rad, h ft, d ft), control (rad, deg).
+_EPS_X = np.array([1e-2, 1e-5, 1e-5, 1e-5, 1e-2, 1.0])
+_EPS_U = np.array([1e-5, 1e-3])
+
+
+@dataclass(frozen=True)
+class StateLimits:
+    """The limits the prediction keeps (units in the names; see the module docstring).
+
+    Attributes:
+        ground_altitude_ft: The ground (the env's ``ground_altitude_ft``); ``None``: no ground row.
+        ground_clearance_ft: Height above the ground the prediction stays at.
+        sink_time_s: ``tau``: seconds of the present sink rate kept above the floor.
+        alpha_range_deg: ``(alpha_lo, alpha_hi)``.
+        mach_max: Upper Mach limit.
+        load_factor_range: ``(n_lo, n_hi)``.
+        q_max_deg_s: Pitch-rate limit (both signs).
+        theta_max_deg: Pitch-attitude limit (both signs).
+    """
+
+    ground_altitude_ft: float | None = -35.0
+    ground_clearance_ft: float = 25.0
+    sink_time_s: float = 2.0
+    alpha_range_deg: tuple[float, float] = (-20.0, 30.0)
+    mach_max: float = 2.4
+    load_factor_range: tuple[float, float] = (-3.0, 7.33)
+    q_max_deg_s: float = 40.0
+    theta_max_deg: float = 80.0
+
+    def __post_init__(self) -> None:
+        lo, hi = self.alpha_range_deg
+        nlo, nhi = self.load_factor_range
+        checks = {
+            "alpha_range_deg (low < high, within the tables' [-30, 90])": -30.0 <= lo < hi <= 90.0,
+            "load_factor_range (low < high)": nlo < nhi,
+            "mach_max in (0, 2.5]": 0.0 < self.mach_max <= 2.5,
+            "q_max_deg_s > 0": self.q_max_deg_s > 0.0,
+            "theta_max_deg in (0, 180)": 0.0 < self.theta_max_deg < 180.0,
+            "ground_clearance_ft >= 0": self.ground_clearance_ft >= 0.0,
+            "sink_time_s >= 0": self.sink_time_s >= 0.0,
+        }
+        bad = [name for name, ok in checks.items() if not ok]
+        if bad:
+            raise ValueError(f"invalid StateLimits: {'; '.join(bad)}; got {self!r}")
+
+    def bounds(self) -> np.ndarray:
+        """``(len(KINDS),)`` limits in internal units, ``-inf``/``inf`` where a row is off."""
+        ground = -np.inf if self.ground_altitude_ft is None else self.ground_altitude_ft
+        return np.array([
+            ground + self.ground_clearance_ft,
+            self.alpha_range_deg[0] * _DEG, self.alpha_range_deg[1] * _DEG,
+            self.mach_max,
+            self.load_factor_range[0], self.load_factor_range[1],
+            -self.q_max_deg_s * _DEG, self.q_max_deg_s * _DEG,
+            -self.theta_max_deg * _DEG, self.theta_max_deg * _DEG,
+        ])  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _quantities(m: ModelArrays, x: np.ndarray, u: np.ndarray, tau_s: float,
+                out: np.ndarray) -> None:  # fmt: skip
+    v, h = x[IV], x[IH]
+    mach = v / speed_of_sound_fps(h)
+    cl, _, _ = aero_coefficients(m, x[IALPHA], mach, u[0])
+    qbar_s = 0.5 * density_slug_ft3(h) * v * v * m.wing_area_ft2
+    out[C_H] = h + tau_s * min(0.0, v * np.sin(x[ITHETA] - x[IALPHA]))
+    out[C_ALPHA] = x[IALPHA]
+    out[C_MACH] = mach
+    out[C_N] = qbar_s * cl / (m.mass_slug * G_FPS2)
+    out[C_Q] = x[IQ]
+    out[C_THETA] = x[ITHETA]
+
+
+@njit(cache=True)
+def linearise_quantities(m: ModelArrays, states: np.ndarray, controls: np.ndarray, tau_s: float,
+                         value: np.ndarray, d_x: np.ndarray, d_u: np.ndarray) -> None:  # fmt: skip
+    """For each node ``k``: ``value[k]`` (Q,) the quantities at ``(states[k + 1], controls[k])``,
+    ``d_x[k]`` (Q, 6) and ``d_u[k]`` (Q, 2) their central-difference gradients."""
+    nq = value.shape[1]
+    plus, minus = np.empty(nq), np.empty(nq)
+    xp, up = np.empty(6), np.empty(2)
+    for k in range(controls.shape[0]):
+        x, u = states[k + 1], controls[k]
+        _quantities(m, x, u, tau_s, value[k])
+        for j in range(6):
+            for i in range(6):
+                xp[i] = x[i]
+            xp[j] = x[j] + _EPS_X[j]
+            _quantities(m, xp, u, tau_s, plus)
+            xp[j] = x[j] - _EPS_X[j]
+            _quantities(m, xp, u, tau_s, minus)
+            for i in range(nq):
+                d_x[k, i, j] = (plus[i] - minus[i]) / (2.0 * _EPS_X[j])
+        for j in range(2):
+            up[0], up[1] = u[0], u[1]
+            up[j] = u[j] + _EPS_U[j]
+            _quantities(m, x, up, tau_s, plus)
+            up[j] = u[j] - _EPS_U[j]
+            _quantities(m, x, up, tau_s, minus)
+            for i in range(nq):
+                d_u[k, i, j] = (plus[i] - minus[i]) / (2.0 * _EPS_U[j])
+
+
+def constraint_rows(
+    m: ModelArrays,
+    states: np.ndarray,
+    controls: np.ndarray,
+    sensitivity: np.ndarray,
+    control_scale: np.ndarray,
+    limits: np.ndarray,
+    sink_time_s: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The linearised rows ``A dv - s_kind <= b`` (scaled; see the module docstring).
+
+    Args:
+        m: Nominal model arrays.
+        states: Predicted states ``(N + 1, 6)``.
+        controls: Controls ``(N, 2)``.
+        sensitivity: ``G_k = d x_{k+1} / d v``, ``(N, 6, 2N)``.
+        control_scale: Controls per unit of ``v`` (2,).
+        limits: ``StateLimits.bounds()``.
+        sink_time_s: ``StateLimits.sink_time_s``.
+
+    Returns:
+        ``(a, b, kind)``: rows ``(R, 2N)``, right-hand sides ``(R,)`` and each row's slack kind
+        (index into ``KINDS``), for the finite limits only.
+    """
+    n = controls.shape[0]
+    value = np.empty((n, N_QUANTITIES))
+    d_x = np.empty((n, N_QUANTITIES, 6))
+    d_u = np.empty((n, N_QUANTITIES, 2))
+    linearise_quantities(m, states, controls, sink_time_s, value, d_x, d_u)
+    grad = np.einsum("kqs,ksv->kqv", d_x, sensitivity)  # (N, Q, 2N)
+    for k in range(n):
+        grad[k, :, 2 * k : 2 * k + 2] += d_u[k] * control_scale
+    rows, rhs, kinds = [], [], []
+    for j, (_, quantity, sign) in enumerate(KINDS):
+        if not np.isfinite(limits[j]):
+            continue
+        scale = CONSTRAINT_SCALES[quantity]
+        rows.append(sign * grad[:, quantity, :] / scale)
+        rhs.append(sign * (limits[j] - value[:, quantity]) / scale)
+        kinds.append(np.full(n, j))
+    if not rows:
+        return np.zeros((0, 2 * n)), np.zeros(0), np.zeros(0, dtype=np.int64)
+    return np.vstack(rows), np.concatenate(rhs), np.concatenate(kinds)
