@@ -25,6 +25,7 @@ __all__ = [
     "TrainingRewardWide",
     "WideSpeedReward",
     "AccelerationReward",
+    "ManoeuvreReward",
     "episode_metric_means",
     "incremental_to_env_action",
     "tracking_reward",
@@ -131,6 +132,20 @@ class AccelerationReward(WideSpeedReward):
     """
 
     TERMS = ((IV, 0.5, 600.0),)
+
+
+class ManoeuvreReward(WideSpeedReward):
+    """The env's own reward plus wide altitude and speed terms, for a family of point-to-point
+    tasks (altitude steps up to 3,000 ft, Mach changes up to 0.4):
+
+        r = r_env + 0.3 exp(-|e_h| / 2,000 ft) + 0.5 exp(-|e_V| / 600 ft/s).
+
+    The env's altitude term ``exp(-|e_h| / 200 ft)`` is flat beyond about 1,000 ft of error, which
+    a fast 3,000 ft step reaches; the wide term keeps a slope to about 10,000 ft. The speed term
+    is ``AccelerationReward``'s.
+    """
+
+    TERMS = ((IH, 0.3, 2000.0), (IV, 0.5, 600.0))
 
 
 def tracking_reward(

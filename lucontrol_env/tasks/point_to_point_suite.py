@@ -101,18 +101,29 @@ def point_to_point_tasks(n: int = DEFAULT_SIZE, seed: int = DEFAULT_SEED) -> lis
     tasks: list[dict[str, Any]] = []
     while len(tasks) < n:
         kind = KINDS[len(tasks) % len(KINDS)]
-        for _ in range(200):
-            task = _draw(rng, kind)
-            if (
-                _inside(task)
-                and _trimmable(task["h0_ft"], task["mach0"])
-                and _trimmable(task["hf_ft"], task["machf"])
-            ):
-                break
-        else:
-            raise ValueError(f"no flyable {kind} task in 200 draws on these tables")
+        task = draw_task(rng, kind)
         tasks.append({"name": f"p2p-{len(tasks):02d}-{kind}", "kind": kind, "env_args": task})
     return tasks
+
+
+def draw_task(rng: np.random.Generator, kind: str) -> dict[str, float]:
+    """One flyable task of ``kind`` (one of ``KINDS``) drawn with ``rng`` as the suite draws
+    its tasks (module docstring): ``LuPointToPoint-v0``'s task arguments.
+
+    Raises:
+        ValueError: On an unknown kind, or when 200 draws find no task whose start and end trim.
+    """
+    if kind not in KINDS:
+        raise ValueError(f"unknown task kind {kind!r}; allowed: {', '.join(KINDS)}")
+    for _ in range(200):
+        task = _draw(rng, kind)
+        if (
+            _inside(task)
+            and _trimmable(task["h0_ft"], task["mach0"])
+            and _trimmable(task["hf_ft"], task["machf"])
+        ):
+            return task
+    raise ValueError(f"no flyable {kind} task in 200 draws on these tables")
 
 
 def point_to_point_cases(n: int = DEFAULT_SIZE, seed: int = DEFAULT_SEED) -> list[Case]:
