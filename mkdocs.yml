@@ -104,10 +104,13 @@ nav:
       - The aircraft model: guide/model.md
       - The minimum-time climb: guide/climb.md
       - Lu's controllers: guide/controllers.md
-      - NMPC and the oracle: oracle.md
+      - NMPC: guide/nmpc.md
+      - NMPC's failure classes: nmpc_failures.md
+      - The oracle: oracle.md
       - Lu III on point-to-point tasks: lu3_diagnosis.md
       - Reinforcement learning: guide/rl.md
       - Learned agents on the Challenge tasks: guide/challenge_agents.md
+      - Learned agents on the point-to-point family: guide/point_to_point_agents.md
       - Speed: guide/speed.md
       - Guarantees: guide/guarantees.md
       - Ray: guide/ray.md

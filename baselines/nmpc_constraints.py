@@ -15,9 +15,10 @@ the floor is approached no faster than ``exp(-t / tau)`` and a dive is pulled ou
 is inside the horizon. ``n`` is the nominal model's (no aerodynamic scale). Each quantity ``c(x, u)`` is linearised by
 central differences, ``c(x + dx, u + du) ~ c + (dc/dx) dx + (dc/du) du``; with the condensed
 sensitivities ``dx_{k+1} = G_k dv`` and ``du_k = S dv_k`` of the scaled control increments ``dv``
-the row reads ``(dc/dx G_k + dc/du S E_k) dv <= limit - c``. Every row is divided by its kind's
-scale (``CONSTRAINT_SCALES``) so that the slack of one kind, ``s_j >= 0`` shared by all its rows
-(an L-infinity exact penalty ``rho s_j``), is in units of that scale.
+the row reads ``(dc/dx G_k + dc/du S E_k) dv <= limit - c``. Every row is divided by its
+quantity's scale (``CONSTRAINT_SCALES``), so that a row's slack in the QP (``baselines.nmpc_qp``:
+the rows already violated at the linearisation point get one each, an exact L1 penalty) is in
+units of that scale.
 
 Default limits (``StateLimits``): 25 ft above the ground with ``tau = 2 s``; alpha in [-20, 30] deg (the tables span
 [-30, 90] deg and a flight below -30 deg has departed); Mach at most 2.4 (the tables end at 2.5);
@@ -42,7 +43,7 @@ _DEG = np.pi / 180.0
 QUANTITIES = ("altitude_ft", "alpha_rad", "mach", "load_factor", "q_rad_s", "theta_rad")
 C_H, C_ALPHA, C_MACH, C_N, C_Q, C_THETA = range(len(QUANTITIES))
 N_QUANTITIES = len(QUANTITIES)
-#: Slack kinds: (name, quantity, sign) with sign +1 for an upper and -1 for a lower limit.
+#: Row kinds: (name, quantity, sign) with sign +1 for an upper and -1 for a lower limit.
 KINDS = (
     ("ground", C_H, -1.0),
     ("alpha_low", C_ALPHA, -1.0),
@@ -169,7 +170,7 @@ def constraint_rows(
     limits: np.ndarray,
     sink_time_s: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The linearised rows ``A dv - s_kind <= b`` (scaled; see the module docstring).
+    """The linearised rows ``A dv <= b`` (scaled; see the module docstring).
 
     Args:
         m: Nominal model arrays.
@@ -181,7 +182,7 @@ def constraint_rows(
         sink_time_s: ``StateLimits.sink_time_s``.
 
     Returns:
-        ``(a, b, kind)``: rows ``(R, 2N)``, right-hand sides ``(R,)`` and each row's slack kind
+        ``(a, b, kind)``: rows ``(R, 2N)``, right-hand sides ``(R,)`` and each row's kind
         (index into ``KINDS``), for the finite limits only.
     """
     n = controls.shape[0]

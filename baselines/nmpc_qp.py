@@ -25,8 +25,6 @@ import qpsolvers
 #: ``(rho, mu)`` of the penalty, relative to the largest diagonal entry of ``J^T J`` (at least 1).
 DEFAULT_PENALTY = (1.0e3, 1.0)
 DEFAULT_SOLVER = "daqp"
-NEAR_ROWS = np.inf
-SOFT_ALL = False
 
 
 def solve_penalised_qp(
@@ -56,9 +54,7 @@ def solve_penalised_qp(
         p, q, g, h = hess, grad, None, None
         lb, ub = lo, hi
     else:
-        near = b < NEAR_ROWS
-        a, b = a[near], b[near]
-        soft = np.arange(b.size) if SOFT_ALL else np.flatnonzero(b < 0.0)
+        soft = np.flatnonzero(b < 0.0)
         ns = soft.size
         scale = max(1.0, float(np.max(np.diag(hess))))
         rho, mu = penalty[0] * scale, penalty[1] * scale

@@ -2,8 +2,9 @@
 
 ``airframe`` (the airframe against published data), ``climb-thrust`` (minimum time to climb
 against installed thrust), ``oracle-bounds`` (the oracle's bounds of the Challenge and
-point-to-point tasks), ``lu3-diagnosis`` (why Lu III moves altitude the wrong way on gentle tasks)
-and ``ray-scaling`` (the Monte-Carlo study on a Ray cluster against the local backend).
+point-to-point tasks), ``lu3-diagnosis`` (why Lu III moves altitude the wrong way on gentle tasks),
+``nmpc-failures`` (the NMPC's failure classes before and after its state constraints),
+``learning-curves`` and ``ray-scaling`` (the Monte-Carlo study on a Ray cluster against the local backend).
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from pathlib import Path
 
 from benchmarks import airframe_report, climb_thrust, learning_curves, oracle_bounds, ray_scaling
 from benchmarks.cli._output import refuse_package_path
-from benchmarks.reproduction import lu3_diagnosis
+from benchmarks.reproduction import lu3_diagnosis, nmpc_failures
 from lucontrol_env.io import atomic_write_text
 from lucontrol_env.tasks.point_to_point_suite import (
     BOUNDS_FILE,
@@ -75,6 +76,14 @@ def _lu3_diagnosis(args: argparse.Namespace) -> int:
     command = "lucontrol report lu3-diagnosis --out " + args.out
     command += " --no-nmpc" if args.no_nmpc else ""
     paths = lu3_diagnosis.write_report(steps, flights, Path(args.out), command)
+    sys.stderr.write("wrote " + ", ".join(str(x) for x in paths) + "\n")
+    return 0
+
+
+def _nmpc_failures(args: argparse.Namespace) -> int:
+    rows, records = nmpc_failures.diagnose()
+    command = "lucontrol report nmpc-failures --out " + args.out
+    paths = nmpc_failures.write_report(rows, records, Path(args.out), command)
     sys.stderr.write("wrote " + ", ".join(str(x) for x in paths) + "\n")
     return 0
 
@@ -171,6 +180,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--out", default="docs", help="folder of the Markdown, JSON and figure")
     r.add_argument("--no-nmpc", action="store_true", help="skip the NMPC flights (slow)")
     r.set_defaults(func=_lu3_diagnosis)
+
+    r = reports.add_parser(
+        "nmpc-failures", help=_first_line(nmpc_failures.__doc__),
+        description=nmpc_failures.__doc__,
+    )  # fmt: skip
+    r.add_argument("--out", default="docs", help="folder of the Markdown, JSON and figure")
+    r.set_defaults(func=_nmpc_failures)
 
     r = reports.add_parser(
         "learning-curves", help=_first_line(learning_curves.__doc__),
