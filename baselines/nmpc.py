@@ -76,6 +76,8 @@ MAX_PREDICTION_SUBSTEP_S = 0.1
 _TRACKED = (IH, IV, ITHETA)
 _NO_DRIFT = np.zeros(6)
 DEFAULT_LIMITS = StateLimits()
+#: The control interval the NMPC is meant to fly at (the leaderboard and the Monte-Carlo study fly it there).
+CONTROL_DT_S = 0.1
 #: The settings of the earlier, unconstrained NMPC: ``NMPCPolicy(**UNCONSTRAINED)``.
 UNCONSTRAINED: dict[str, Any] = {"limits": None, "disturbance_gain": 0.0, "trust_radius": np.inf}
 #: What the leaderboard says of an entry that reads more than the observation.
@@ -117,7 +119,7 @@ class NMPCPolicy(BasePolicy):
         sigma_control_step: tuple[float, float] = (2.0, 20.0),
         sqp_iterations: int = 1,
         damping: float = 1e-4,
-        control_dt_s: float = 0.1,
+        control_dt_s: float = CONTROL_DT_S,
         limits: StateLimits | None = DEFAULT_LIMITS,
         penalty: tuple[float, float] = DEFAULT_PENALTY,
         qp_solver: str = DEFAULT_SOLVER,

@@ -5,7 +5,8 @@ All N aircraft fly at once in ``LuVectorEnv``
 start drawn by the env's domain randomisation over the paper's ranges
 (``lucontrol_env.tasks.scenarios.PAPER_RANDOMISATION``: V +-80 ft/s, alpha and theta +-5 deg,
 q +-8 deg/s, h 0..1000 ft, the paper's wind with probability 1/2, aero scale 0.7-1.3), and the
-controller computes all N controls in one ``predict`` call per step. Each aircraft's first episode
+controller computes all N controls in one ``predict`` call per step, at its own control interval
+(Lu's controllers at the env's 0.02 s, the NMPC at its 0.1 s, as on the leaderboard). Each aircraft's first episode
 is kept (an aircraft that ends early is autoreset and flies on uncounted, so every step still
 moves all N)::
 
@@ -29,6 +30,7 @@ import numpy as np
 from tqdm import tqdm
 
 from baselines.lu import make_controller
+from baselines.nmpc import CONTROL_DT_S as NMPC_CONTROL_DT_S
 from baselines.nmpc import make_nmpc
 from benchmarks.flying import fly_batch
 from lucontrol_env.envs.config import DEFAULT_CONTROL_DT_S
@@ -68,7 +70,10 @@ def batched_monte_carlo(
     if policy not in POLICIES:
         raise ValueError(f"policy must be one of {', '.join(POLICIES)}; got {policy!r}")
     seeds = study_flight_seeds(seed, int(n), first)  # also checks seed and first
-    venv = make_vector_env(int(n), env_id=env_id, randomisation="paper")
+    # Each policy flies at its own control interval: Lu's at the env's 0.02 s (the paper's), the
+    # NMPC at its 0.1 s (as on the leaderboard).
+    dt_s = NMPC_CONTROL_DT_S if policy == "nmpc" else DEFAULT_CONTROL_DT_S
+    venv = make_vector_env(int(n), env_id=env_id, randomisation="paper", control_dt_s=dt_s)
     if policy == "nmpc":
         controller = make_nmpc(env_id, venv)
     else:

@@ -68,3 +68,17 @@ def test_cli_bad_arguments_exit_2_with_one_line(args: tuple[str, ...]) -> None:
     p = run_lucontrol("montecarlo", *args)
     assert p.returncode == 2
     assert "montecarlo" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_nmpc_flies_the_study_at_its_own_control_interval_as_the_leaderboard_does() -> None:
+    from baselines.nmpc import CONTROL_DT_S
+    from benchmarks.leaderboard.flights import fly_cases
+    from lucontrol_env.tasks.suites import monte_carlo
+
+    r = batched_monte_carlo(1, "nmpc", seed=0, per_flight=True)
+    assert r["control_dt_s"] == CONTROL_DT_S == 0.1
+    assert r["steps"] == math.ceil(65.86 / CONTROL_DT_S - 1e-9)
+    # The same flight as the leaderboard's first Monte-Carlo case, flown one at a time.
+    dt_s, (flight,) = fly_cases("nmpc", "LuClimb-v0", monte_carlo(1))
+    assert dt_s == CONTROL_DT_S
+    assert r["flights"]["E_max_ft"][0] == pytest.approx(flight.metrics["E_max_ft"], rel=1e-9)
