@@ -138,27 +138,20 @@ def linearise_quantities(m: ModelArrays, states: np.ndarray, controls: np.ndarra
     ``d_x[k]`` (Q, 6) and ``d_u[k]`` (Q, 2) their central-difference gradients."""
     nq = value.shape[1]
     plus, minus = np.empty(nq), np.empty(nq)
-    xp, up = np.empty(6), np.empty(2)
+    z, zp = np.empty(8), np.empty(8)  # (x, u) stacked, and its perturbed copy
+    eps = np.concatenate((_EPS_X, _EPS_U))
     for k in range(controls.shape[0]):
-        x, u = states[k + 1], controls[k]
-        _quantities(m, x, u, tau_s, value[k])
-        for j in range(6):
-            for i in range(6):
-                xp[i] = x[i]
-            xp[j] = x[j] + _EPS_X[j]
-            _quantities(m, xp, u, tau_s, plus)
-            xp[j] = x[j] - _EPS_X[j]
-            _quantities(m, xp, u, tau_s, minus)
+        z[:6], z[6:] = states[k + 1], controls[k]
+        _quantities(m, z[:6], z[6:], tau_s, value[k])
+        for j in range(8):
+            zp[:] = z
+            zp[j] = z[j] + eps[j]
+            _quantities(m, zp[:6], zp[6:], tau_s, plus)
+            zp[j] = z[j] - eps[j]
+            _quantities(m, zp[:6], zp[6:], tau_s, minus)
+            grad = d_x[k, :, j] if j < 6 else d_u[k, :, j - 6]
             for i in range(nq):
-                d_x[k, i, j] = (plus[i] - minus[i]) / (2.0 * _EPS_X[j])
-        for j in range(2):
-            up[0], up[1] = u[0], u[1]
-            up[j] = u[j] + _EPS_U[j]
-            _quantities(m, x, up, tau_s, plus)
-            up[j] = u[j] - _EPS_U[j]
-            _quantities(m, x, up, tau_s, minus)
-            for i in range(nq):
-                d_u[k, i, j] = (plus[i] - minus[i]) / (2.0 * _EPS_U[j])
+                grad[i] = (plus[i] - minus[i]) / (2.0 * eps[j])
 
 
 def constraint_rows(

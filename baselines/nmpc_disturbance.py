@@ -41,7 +41,7 @@ class DriftEstimator:
     def __init__(self, m: ModelArrays, gain: float) -> None:
         self._m = m
         self.gain = float(gain)
-        self._rows: dict[int, tuple[float, np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._rows: dict[int, tuple[float, np.ndarray, np.ndarray]] = {}
 
     def forget(self, row: int) -> None:
         """Drop a row's history (a new episode)."""
@@ -55,7 +55,7 @@ class DriftEstimator:
         w = _ZERO.copy()
         prev = self._rows.get(row)
         if prev is not None:
-            t_prev, x_prev, _, w = prev
+            t_prev, x_prev, w = prev
             dt = t_s - t_prev
             if 0.0 < dt <= MAX_INTERVAL_S:
                 n_sub = max(1, int(np.ceil(dt / _SUBSTEP_S - 1e-9)))
@@ -68,5 +68,5 @@ class DriftEstimator:
                     if np.isfinite(innovation[i]):
                         w[i] += self.gain * innovation[i]
                 w = np.clip(w, -DRIFT_LIMITS, DRIFT_LIMITS)
-        self._rows[row] = (t_s, x.copy(), u_prev.copy(), w)
+        self._rows[row] = (t_s, x.copy(), w)
         return w

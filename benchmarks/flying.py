@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from lucontrol_env.envs.config import DEFAULT_CONTROL_DT_S
 from lucontrol_env.envs.vector_env import LuVectorEnv
 from lucontrol_env.model.state import IH
 
@@ -27,6 +28,12 @@ from lucontrol_env.model.state import IH
 class BatchRefused(Exception):
     """The policy's ``predict`` failed on the batch of first observations (it may take one
     observation at a time; fly it with ``one_at_a_time``)."""
+
+
+def policy_control_dt_s(policy: Any) -> float:
+    """The control interval a policy flies at: its ``control_dt_s`` if set, else the env's default."""
+    dt = getattr(policy, "control_dt_s", None)
+    return float(dt) if dt else DEFAULT_CONTROL_DT_S
 
 
 @dataclass

@@ -24,15 +24,16 @@ percentile, worst over finished flights) and the failure rate (crash or envelope
 
 from __future__ import annotations
 
+import math
+from functools import partial
 from typing import Any
 
 import numpy as np
 from tqdm import tqdm
 
 from baselines.lu import make_controller
-from baselines.nmpc import CONTROL_DT_S as NMPC_CONTROL_DT_S
 from baselines.nmpc import make_nmpc
-from benchmarks.flying import fly_batch
+from benchmarks.flying import fly_batch, policy_control_dt_s
 from lucontrol_env.envs.config import DEFAULT_CONTROL_DT_S
 from lucontrol_env.envs.vector_env import make_vector_env
 from lucontrol_env.io import atomic_write_bytes
@@ -70,14 +71,14 @@ def batched_monte_carlo(
     if policy not in POLICIES:
         raise ValueError(f"policy must be one of {', '.join(POLICIES)}; got {policy!r}")
     seeds = study_flight_seeds(seed, int(n), first)  # also checks seed and first
-    # Each policy flies at its own control interval: Lu's at the env's 0.02 s (the paper's), the
-    # NMPC at its 0.1 s (as on the leaderboard).
-    dt_s = NMPC_CONTROL_DT_S if policy == "nmpc" else DEFAULT_CONTROL_DT_S
-    venv = make_vector_env(int(n), env_id=env_id, randomisation="paper", control_dt_s=dt_s)
-    if policy == "nmpc":
-        controller = make_nmpc(env_id, venv)
-    else:
-        controller = make_controller(policy, env_id, venv)
+    # Each policy flies at its own control interval, as on the leaderboard (policy_control_dt_s).
+    build = make_nmpc if policy == "nmpc" else partial(make_controller, policy)
+    venv = make_vector_env(int(n), env_id=env_id, randomisation="paper")
+    controller = build(env_id, venv)
+    dt_s = policy_control_dt_s(controller)
+    if not math.isclose(dt_s, venv.control_dt_s):
+        venv = make_vector_env(int(n), env_id=env_id, randomisation="paper", control_dt_s=dt_s)
+        controller = build(env_id, venv)
     bar = tqdm(total=n, desc=f"monte carlo {policy}", unit="flight") if progress else None
     flights = fly_batch(
         controller, venv, seeds, episode_start=False,

@@ -14,7 +14,7 @@ import numpy as np
 
 import lucontrol_env  # noqa: F401 - registers the ids
 from baselines.registry import make_policy
-from benchmarks.flying import BatchRefused, fly_batch
+from benchmarks.flying import BatchRefused, fly_batch, policy_control_dt_s
 from benchmarks.leaderboard.config import HISTORY_POINTS
 from lucontrol_env.envs.config import DEFAULT_CONTROL_DT_S
 from lucontrol_env.envs.vector_env import make_vector_env
@@ -73,8 +73,7 @@ def resolve_entry(
     """
     env = _make_env(env_id, DEFAULT_CONTROL_DT_S, env_args)
     policy = make_policy(spec, env_id, env)
-    dt = getattr(policy, "control_dt_s", None)
-    dt = float(dt) if dt else DEFAULT_CONTROL_DT_S
+    dt = policy_control_dt_s(policy)
     if not math.isclose(dt, env.control_dt_s):
         env = _make_env(env_id, dt, env_args)
         policy = make_policy(spec, env_id, env)
