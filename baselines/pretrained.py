@@ -104,6 +104,14 @@ def pretrained_names(include_aliases: bool = False) -> list[str]:
     )
 
 
+def group_members(name: str) -> list[str]:
+    """The shipped agents of the seed group ``name`` (sorted; empty if ``name`` is no group or is
+    itself a shipped agent)."""
+    if pretrained_info(name) is not None:
+        return []
+    return [n for n in pretrained_names() if (pretrained_info(n) or {}).get("group") == name]
+
+
 def family_names() -> list[str]:
     """Names of the shipped families (one agent per task; see ``family_member``)."""
     return sorted(n for n, m in _catalogue().items() if "tasks" in m)

@@ -10,7 +10,11 @@ A crashed or departed episode counts with the E_max it reached. The evaluation e
 drawn from the training family (randomised starts, wind, aero scale), so their E_max includes the
 initial offsets; the figure draws it against the oracle's bound for the task's nominal start
 (``lucontrol_env/data/oracle_bounds.json``) and the best scripted entry's E_max there (from the
-leaderboard, ``docs/leaderboard/leaderboard.json``) as reference lines.
+leaderboard, ``docs/leaderboard/leaderboard.json``) as reference lines. A point-to-point family
+run evaluates on new tasks of the generator, which have no bound: its lines are the IQM over the
+suite's 20 tasks of the oracle's E_max and of the best observation-only scripted entry's (a
+different draw of the same generator; ``benchmarks.point_to_point_agents`` judges the final
+agents task by task).
 
 ``final_flights`` flies each run's final model on the task's nominal start, under the paper's
 wind, with the aerodynamics scaled by 0.7 and 1.3, and from each of Table 1's start perturbations,
@@ -26,12 +30,12 @@ from typing import Any
 
 import numpy as np
 
-from baselines.pretrained import pretrained_info, pretrained_names
+from baselines.pretrained import group_members, pretrained_info
 from benchmarks.leaderboard.flights import fly_cases
 from benchmarks.leaderboard.seed_stats import interval_estimates
 from lucontrol_env.figures import pyplot
 from lucontrol_env.io import atomic_write_bytes
-from lucontrol_env.tasks.point_to_point_suite import BOUNDS_FILE
+from lucontrol_env.tasks.point_to_point_suite import BOUNDS_FILE, POINT_TO_POINT_ENV_ID
 from lucontrol_env.tasks.suites import SUITES, Case
 
 LEADERBOARD_FILE = Path(__file__).resolve().parents[1] / "docs" / "leaderboard" / "leaderboard.json"
@@ -60,11 +64,7 @@ def run_info(source: str | Path) -> dict[str, Any]:
 
 def expand_sources(sources: list[str]) -> list[str]:
     """Training run folders and shipped agents, a shipped seed group standing for its members."""
-    out: list[str] = []
-    for s in sources:
-        group = [n for n in pretrained_names() if (pretrained_info(n) or {}).get("group") == s]
-        out += group if group and pretrained_info(s) is None else [s]
-    return out
+    return [m for s in sources for m in (group_members(s) or [s])]
 
 
 def run_metrics(source: str | Path) -> dict[str, Any] | None:
@@ -101,6 +101,40 @@ def best_scripted(
                     best = {"name": entry["name"], "E_max_ft": float(case["E_max_ft"]),
                             "max_mach_error": float(case["max_mach_error"])}  # fmt: skip
     return best
+
+
+def _iqm(values: list[float]) -> float:
+    return float(interval_estimates({"x": np.asarray([values], dtype=np.float64)})["x"]["iqm_ft"])
+
+
+def suite_lines(
+    leaderboard: str | Path = LEADERBOARD_FILE, bounds_file: str | Path = BOUNDS_FILE
+) -> tuple[dict[str, Any] | None, dict[str, Any] | None]:
+    """``(oracle, best scripted)`` reference lines of the point-to-point family: the IQM over the
+    suite's tasks of the oracle's E_max, and of the E_max of the observation-only scripted entry
+    with the smallest such IQM (``None`` where the files hold none)."""
+    tasks = [
+        t["oracle"] for t in json.loads(Path(bounds_file).read_text())["tasks"]
+        if t["env_id"] == POINT_TO_POINT_ENV_ID and t.get("oracle")
+    ]  # fmt: skip
+    oracle = None
+    if tasks:
+        oracle = {
+            "E_max_ft": _iqm([o["E_max_ft"] for o in tasks]),
+            "max_mach_error": _iqm([o["max_mach_error"] for o in tasks]),
+            "label": f"oracle, IQM over the suite's {len(tasks)} tasks",
+        }
+    best: dict[str, Any] | None = None
+    for entry in json.loads(Path(leaderboard).read_text())["entries"]:
+        suite = entry["suites"].get("point_to_point", {})
+        if entry["kind"] != "scripted" or entry.get("privileged") or suite.get("status") != "ok":
+            continue
+        iqm = _iqm([c["E_max_ft"] for c in suite["cases"]])
+        if best is None or iqm < best["E_max_ft"]:
+            best = {"name": entry["name"], "E_max_ft": iqm,
+                    "max_mach_error": _iqm([c["max_mach_error"] for c in suite["cases"]]),
+                    "label": f"best scripted ({entry['name']}), IQM over the suite"}  # fmt: skip
+    return oracle, best
 
 
 def curve(runs: list[dict[str, Any]], metric: str = "E_max_ft") -> dict[str, list[float]]:
@@ -143,10 +177,12 @@ def plot_curves(tasks: dict[str, dict[str, Any]], path: str | Path) -> None:
                 capsize=4, label="final models, nominal start (IQM, 95 %)",
             )  # fmt: skip
         if t.get("oracle"):
-            ax.axhline(t["oracle"]["E_max_ft"], color="k", ls="--", label="oracle bound (nominal)")
+            label = t["oracle"].get("label", "oracle bound (nominal)")
+            ax.axhline(t["oracle"]["E_max_ft"], color="k", ls="--", label=label)
         if t.get("best_scripted"):
             b = t["best_scripted"]
-            ax.axhline(b["E_max_ft"], color="C3", ls=":", label=f"best scripted ({b['name']})")
+            label = b.get("label", f"best scripted ({b['name']})")
+            ax.axhline(b["E_max_ft"], color="C3", ls=":", label=label)
         ax.set_yscale("log")
         ax.set_xlabel("environment steps (millions)")
         ax.set_ylabel("evaluation E_max (ft)")
@@ -173,6 +209,10 @@ def summarise(sources: list[str], fly_final: bool = True) -> dict[str, dict[str,
         infos.sort(key=lambda r: r["seed"])
         with_metrics = [m for m in (run_metrics(r["run"]) for r in infos) if m is not None]
         task = "task " + env_id.removeprefix("LuChallenge").removesuffix("-v0")
+        family = env_id == POINT_TO_POINT_ENV_ID
+        oracle, best = suite_lines() if family else (oracle_bound(env_id), None)
+        if env_id.startswith("LuChallenge"):
+            best = best_scripted(task)
         out[env_id] = {
             "label": "PPO",
             "runs": [r["run"] for r in infos],
@@ -182,10 +222,10 @@ def summarise(sources: list[str], fly_final: bool = True) -> dict[str, dict[str,
             "curve_seeds": [r["seed"] for r in with_metrics],
             "curve": curve(with_metrics) if with_metrics else None,
             "mach_curve": curve(with_metrics, "max_mach_error") if with_metrics else None,
-            "oracle": oracle_bound(env_id),
-            "best_scripted": best_scripted(task) if env_id.startswith("LuChallenge") else None,
+            "oracle": oracle,
+            "best_scripted": best,
         }
-        if fly_final:
+        if fly_final and not family:
             out[env_id]["final"] = final_flights(env_id, out[env_id]["models"])
     return out
 
@@ -233,13 +273,15 @@ def final_flights(env_id: str, models: list[str]) -> dict[str, Any]:
 def markdown(tasks: dict[str, dict[str, Any]], command: str) -> str:
     """The learning-curve report as a Markdown page (the figure beside it)."""
     lines = [
-        "# Learned agents on the Challenge tasks: learning curves and final flights",
+        "# Learned agents: learning curves and final flights",
         "",
         f"Made by `{command}` (`benchmarks/learning_curves.py`). The curves: IQM over seeds x "
         "evaluation episodes of E_max at each evaluation step, with its 95 % stratified-bootstrap "
         "interval (rliable); the evaluation episodes are drawn from the training family "
         "(randomised starts, wind, aero scale), so their E_max includes the initial offsets. The "
-        "lines are the oracle's bound and the best scripted entry's E_max on the nominal start.",
+        "lines are the oracle's bound and the best scripted entry's E_max on the nominal start; "
+        "for the point-to-point family, whose evaluation tasks are new draws without a bound, "
+        "the IQM of those over the suite's tasks.",
         "",
         "![learning curves](learning_curves.png)",
     ]
@@ -250,10 +292,13 @@ def markdown(tasks: dict[str, dict[str, Any]], command: str) -> str:
             "",
             f"## {env_id}",
             "",
-            f"Seeds {t['seeds']} (curves from seeds {t['curve_seeds']}); oracle bound: E_max "
+            f"Seeds {t['seeds']} (curves from seeds {t['curve_seeds']}); "
+            + (o.get("label", "oracle bound") if o else "oracle bound")
+            + ": E_max "
             + (f"{o['E_max_ft']:,.1f} ft, Mach error {o['max_mach_error']:.4f}" if o else "none")
             + (
-                f"; best scripted entry `{b['name']}`: E_max {b['E_max_ft']:,.1f} ft, Mach error "
+                f"; {b.get('label', 'best scripted entry')} `{b['name']}`: E_max "
+                f"{b['E_max_ft']:,.1f} ft, Mach error "
                 f"{b['max_mach_error']:.4f}"
                 if b
                 else ""

@@ -2,12 +2,14 @@
 
     lucontrol report oracle-bounds (--out FILE | --update-shipped-bounds)
         [--n 24] [--seed 2026] [--intervals 200] [--coarse-intervals 40] [--only NAME ...]
+        [--no-challenge]
 
 Every task is solved by ``benchmarks.oracle_runs.oracle_bound`` (the same as
 ``lucontrol oracle``; each entry stores its own command line) and the file is rewritten, whole and
 atomically, after each task, so an interrupted run keeps every finished task (``complete`` says
 whether all are there) and a rerun skips those already computed on the same tables and settings.
-The file records the suite generator (seed, size), the tables' hash and this command.
+The file records the suite generator (seed, size), the tables' hash and this command. With
+``--no-challenge`` the file holds the point-to-point tasks alone (a suite drawn with another seed).
 """
 
 from __future__ import annotations
@@ -81,11 +83,13 @@ def bounds_markdown(doc: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def bounds_command(n: int, seed: int, intervals: int, coarse_intervals: int) -> str:
+def bounds_command(
+    n: int, seed: int, intervals: int, coarse_intervals: int, challenge: bool = True
+) -> str:
     """The command line stored in the bounds file."""
     return (
         f"{PROGRAM} --n {n} --seed {seed} --intervals {intervals} "
-        f"--coarse-intervals {coarse_intervals}"
+        f"--coarse-intervals {coarse_intervals}" + ("" if challenge else " --no-challenge")
     )
 
 
@@ -101,9 +105,11 @@ def compute_bounds(
     intervals: int,
     coarse_intervals: int,
     only: list[str] | None = None,
+    challenge: bool = True,
 ) -> None:
-    """Solve every task (or those named in ``only``) and write the bounds file ``out`` (see the
-    module docstring); tasks already in ``out`` on the same tables and settings are kept.
+    """Solve every task (or those named in ``only``; the Challenge tasks too unless
+    ``challenge`` is false) and write the bounds file ``out`` (see the module docstring); tasks
+    already in ``out`` on the same tables and settings are kept.
 
     Raises:
         ValueError: ``n`` outside [1, 200], or an unknown name in ``only``.
@@ -112,8 +118,8 @@ def compute_bounds(
         raise ValueError(f"--n must be within [1, 200]; got {n}")
     sha = load_airframe().tables_sha256
     settings = OracleSettings(n_intervals=intervals)
-    command = bounds_command(n, seed, intervals, coarse_intervals)
-    tasks = task_list(n, seed)
+    command = bounds_command(n, seed, intervals, coarse_intervals, challenge)
+    tasks = task_list(n, seed, challenge)
     if only:
         unknown = sorted(set(only) - {t["name"] for t in tasks})
         if unknown:

@@ -4,7 +4,7 @@
 against installed thrust), ``oracle-bounds`` (the oracle's bounds of the Challenge and
 point-to-point tasks), ``lu3-diagnosis`` (why Lu III moves altitude the wrong way on gentle tasks),
 ``nmpc-failures`` (the NMPC's failure classes before and after its state constraints),
-``learning-curves`` and ``ray-scaling`` (the Monte-Carlo study on a Ray cluster against the local backend).
+``point-to-point-agents`` (agents against the oracle task by task), ``learning-curves`` and ``ray-scaling`` (the Monte-Carlo study on a Ray cluster against the local backend).
 """
 
 from __future__ import annotations
@@ -15,7 +15,14 @@ import os
 import sys
 from pathlib import Path
 
-from benchmarks import airframe_report, climb_thrust, learning_curves, oracle_bounds, ray_scaling
+from benchmarks import (
+    airframe_report,
+    climb_thrust,
+    learning_curves,
+    oracle_bounds,
+    point_to_point_agents,
+    ray_scaling,
+)
 from benchmarks.cli._output import refuse_package_path
 from benchmarks.reproduction import lu3_diagnosis, nmpc_failures
 from lucontrol_env.io import atomic_write_text
@@ -66,7 +73,13 @@ def _oracle_bounds(args: argparse.Namespace) -> int:
         refuse_package_path(args.out, "--out")
     out = str(BOUNDS_FILE) if args.update_shipped_bounds else args.out
     oracle_bounds.compute_bounds(
-        out, args.n, args.seed, args.intervals, args.coarse_intervals, args.only
+        out,
+        args.n,
+        args.seed,
+        args.intervals,
+        args.coarse_intervals,
+        args.only,
+        challenge=not args.no_challenge,
     )
     return 0
 
@@ -121,6 +134,28 @@ def _learning_curves(args: argparse.Namespace) -> int:
     return 0
 
 
+def _point_to_point_agents(args: argparse.Namespace) -> int:
+    out = Path(args.out)
+    refuse_package_path(str(out), "--out")
+    files = args.bounds or point_to_point_agents.default_bounds_files()
+    result = point_to_point_agents.judge(args.entries + args.scripted, files, progress=True)
+    command = "lucontrol report point-to-point-agents " + " ".join(args.entries)
+    if args.out != "docs/point_to_point_agents":
+        command += f" --out {args.out}"
+    for path in point_to_point_agents.write(result, out, command):
+        sys.stderr.write(f"wrote {path}\n")
+    for s in result["suites"]:
+        for entry, g in s["groups"].items():
+            m = g["median_seed_summary"]
+            print(
+                f"suite {s['name']} {entry}: median seed {g['median_seed']} close "
+                f"{m['n_close']}/{m['n_tasks']}, within the limits {m['n_within_limits']}/"
+                f"{m['n_attainable']}; IQM of E_bar* {g['E_bar_star_iqm_ft']:.1f} ft "
+                f"[{g['E_bar_star_ci_ft'][0]:.1f}, {g['E_bar_star_ci_ft'][1]:.1f}]"
+            )
+    return 0
+
+
 def _first_line(doc: str | None) -> str:
     return (doc or "").strip().splitlines()[0]
 
@@ -170,6 +205,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--coarse-intervals", type=int, default=40, help="intervals of the first, coarse solve"
     )
     r.add_argument("--only", nargs="+", default=None, metavar="NAME", help="just these tasks")
+    r.add_argument("--no-challenge", action="store_true",
+                   help="the point-to-point tasks alone (a suite of another --seed)")  # fmt: skip
     r.add_argument("--report", default=None, metavar="FILE.md",
                    help="only write a Markdown table of the stored bounds (no solving)")  # fmt: skip
     r.set_defaults(func=_oracle_bounds)
@@ -187,6 +224,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     )  # fmt: skip
     r.add_argument("--out", default="docs", help="folder of the Markdown, JSON and figure")
     r.set_defaults(func=_nmpc_failures)
+
+    r = reports.add_parser(
+        "point-to-point-agents", help=_first_line(point_to_point_agents.__doc__),
+        description=point_to_point_agents.__doc__,
+    )  # fmt: skip
+    r.add_argument(
+        "entries", nargs="+", help="shipped agents, seed groups, model files or policies"
+    )
+    r.add_argument("--scripted", nargs="*", default=list(point_to_point_agents.DEFAULT_SCRIPTED),
+                   help="scripted entries flown beside them")  # fmt: skip
+    r.add_argument("--bounds", nargs="+", default=None, metavar="FILE",
+                   help="bounds files of the suites (default: the shipped suite and "
+                   "docs/point_to_point_agents/oracle_bounds_seed*.json)")  # fmt: skip
+    r.add_argument("--out", default="docs/point_to_point_agents", help="folder of the report")
+    r.set_defaults(func=_point_to_point_agents)
 
     r = reports.add_parser(
         "learning-curves", help=_first_line(learning_curves.__doc__),
