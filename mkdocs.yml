@@ -106,6 +106,7 @@ nav:
       - Lu's controllers: guide/controllers.md
       - NMPC: guide/nmpc.md
       - NMPC's failure classes: nmpc_failures.md
+      - NMPC's ground margin: nmpc/nmpc_ground_margin.md
       - The oracle: oracle.md
       - Lu III on point-to-point tasks: lu3_diagnosis.md
       - Reinforcement learning: guide/rl.md
@@ -119,6 +120,9 @@ nav:
       - The reproduction report: reproduction/REPRODUCTION.md
       - Leaderboard: leaderboard/index.md
       - Challenge agents, learning curves: learning_curves/LEARNING_CURVES.md
+      - Point-to-point agents, learning curve: learning_curves_p2p/LEARNING_CURVES.md
+      - Point-to-point agents against the oracle: point_to_point_agents/point_to_point_agents.md
+      - The second point-to-point suite's bounds: point_to_point_agents/oracle_bounds_seed2027.md
       - Entering the leaderboard: entering-the-leaderboard.md
   - Project:
       - Versions: versions.md

@@ -259,7 +259,7 @@ class NMPCPolicy(BasePolicy):
             step = None
             if self.limits is not None and self._bounds is not None:
                 rows = constraint_rows(
-                    self._m, states, u, g, self._scale, self._bounds, self.limits.sink_time_s
+                    self._m, states, u, g, self._scale, self._bounds, self.limits.ground_margin()
                 )
                 if first:
                     self._seen = (*self._seen[:2], int(np.count_nonzero(rows[1] < 0.0)))

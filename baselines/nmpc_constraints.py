@@ -3,16 +3,19 @@
 Along the predicted states ``x_{k+1}`` (end of interval ``k``, flown with ``u_k``), five quantities
 are kept inside limits:
 
-    ground clearance   h_{k+1} + tau min(0, h_dot)     >= h_ground + clearance
+    ground clearance   h_{k+1} - m(h_dot)                 >= h_ground + clearance
     angle of attack    alpha_lo <= alpha_{k+1}         <= alpha_hi
     Mach               M_{k+1} = V / a(h)              <= M_max
     load factor        n_lo <= n_{k+1} = L / (m g)     <= n_hi,   L = qbar S CL(alpha, M, delta_H)
     pitch rate         |q_{k+1}|                       <= q_max
     pitch attitude     |theta_{k+1}|                   <= theta_max
 
-``h_dot = V sin(theta - alpha)``: a descent must keep ``tau`` seconds of sink above the floor, so
-the floor is approached no faster than ``exp(-t / tau)`` and a dive is pulled out before the ground
-is inside the horizon. ``n`` is the nominal model's (no aerodynamic scale). Each quantity ``c(x, u)`` is linearised by
+``h_dot = V sin(theta - alpha)``; the margin of a descent, ``m = tau s + s^2 / (2 a)`` with the sink
+rate ``s = max(0, -h_dot)``, keeps ``tau`` seconds of sink and the height a pull-up at a constant
+vertical deceleration ``a`` (``pull_up_g`` g) loses before the sink is stopped above the floor. The
+first term alone makes the floor approached no faster than ``exp(-t / tau)``; the second lets a slow
+descent settle onto a low reference at full speed and still pulls a fast dive out before the ground is
+inside the horizon. ``n`` is the nominal model's (no aerodynamic scale). Each quantity ``c(x, u)`` is linearised by
 central differences, ``c(x + dx, u + du) ~ c + (dc/dx) dx + (dc/du) du``; with the condensed
 sensitivities ``dx_{k+1} = G_k dv`` and ``du_k = S dv_k`` of the scaled control increments ``dv``
 the row reads ``(dc/dx G_k + dc/du S E_k) dv <= limit - c``. Every row is divided by its
@@ -20,7 +23,8 @@ quantity's scale (``CONSTRAINT_SCALES``), so that a row's slack in the QP (``bas
 the rows already violated at the linearisation point get one each, an exact L1 penalty) is in
 units of that scale.
 
-Default limits (``StateLimits``): 25 ft above the ground with ``tau = 2 s``; alpha in [-20, 30] deg (the tables span
+Default limits (``StateLimits``): 25 ft above the ground with the pull-up term alone, ``a = 1.5 g``
+(``tau = 0``; ``lucontrol report nmpc-ground-margin`` compares the settings); alpha in [-20, 30] deg (the tables span
 [-30, 90] deg and a flight below -30 deg has departed); Mach at most 2.4 (the tables end at 2.5);
 n in [-3, 7.33] (the climb oracle's bounds); |q| at most 40 deg/s; |theta| at most 80 deg (a
 flight beyond 180 deg has departed; short of energy, a tracking law would otherwise zoom over the
@@ -71,6 +75,7 @@ class StateLimits:
         ground_altitude_ft: The ground (the env's ``ground_altitude_ft``); ``None``: no ground row.
         ground_clearance_ft: Height above the ground the prediction stays at.
         sink_time_s: ``tau``: seconds of the present sink rate kept above the floor.
+        pull_up_g: ``a / g`` of the margin's pull-up term; ``None``: no such term.
         alpha_range_deg: ``(alpha_lo, alpha_hi)``.
         mach_max: Upper Mach limit.
         load_factor_range: ``(n_lo, n_hi)``.
@@ -80,7 +85,8 @@ class StateLimits:
 
     ground_altitude_ft: float | None = -35.0
     ground_clearance_ft: float = 25.0
-    sink_time_s: float = 2.0
+    sink_time_s: float = 0.0
+    pull_up_g: float | None = 1.5
     alpha_range_deg: tuple[float, float] = (-20.0, 30.0)
     mach_max: float = 2.4
     load_factor_range: tuple[float, float] = (-3.0, 7.33)
@@ -98,10 +104,16 @@ class StateLimits:
             "theta_max_deg in (0, 180)": 0.0 < self.theta_max_deg < 180.0,
             "ground_clearance_ft >= 0": self.ground_clearance_ft >= 0.0,
             "sink_time_s >= 0": self.sink_time_s >= 0.0,
+            "pull_up_g > 0 or None": self.pull_up_g is None or self.pull_up_g > 0.0,
         }
         bad = [name for name, ok in checks.items() if not ok]
         if bad:
             raise ValueError(f"invalid StateLimits: {'; '.join(bad)}; got {self!r}")
+
+    def ground_margin(self) -> tuple[float, float]:
+        """``(tau_s, 1 / (2 a))`` of the ground margin ``m = tau s + s^2 / (2 a)`` (s in ft/s)."""
+        inverse = 0.0 if self.pull_up_g is None else 1.0 / (2.0 * self.pull_up_g * G_FPS2)
+        return self.sink_time_s, inverse
 
     def bounds(self) -> np.ndarray:
         """``(len(KINDS),)`` limits in internal units, ``-inf``/``inf`` where a row is off."""
@@ -117,13 +129,14 @@ class StateLimits:
 
 
 @njit(cache=True, inline="always")
-def _quantities(m: ModelArrays, x: np.ndarray, u: np.ndarray, tau_s: float,
+def _quantities(m: ModelArrays, x: np.ndarray, u: np.ndarray, tau_s: float, inv_2a: float,
                 out: np.ndarray) -> None:  # fmt: skip
     v, h = x[IV], x[IH]
     mach = v / speed_of_sound_fps(h)
     cl, _, _ = aero_coefficients(m, x[IALPHA], mach, u[0])
     qbar_s = 0.5 * density_slug_ft3(h) * v * v * m.wing_area_ft2
-    out[C_H] = h + tau_s * min(0.0, v * np.sin(x[ITHETA] - x[IALPHA]))
+    sink = max(0.0, -v * np.sin(x[ITHETA] - x[IALPHA]))
+    out[C_H] = h - sink * (tau_s + inv_2a * sink)
     out[C_ALPHA] = x[IALPHA]
     out[C_MACH] = mach
     out[C_N] = qbar_s * cl / (m.mass_slug * G_FPS2)
@@ -133,7 +146,8 @@ def _quantities(m: ModelArrays, x: np.ndarray, u: np.ndarray, tau_s: float,
 
 @njit(cache=True)
 def linearise_quantities(m: ModelArrays, states: np.ndarray, controls: np.ndarray, tau_s: float,
-                         value: np.ndarray, d_x: np.ndarray, d_u: np.ndarray) -> None:  # fmt: skip
+                         inv_2a: float, value: np.ndarray, d_x: np.ndarray,
+                         d_u: np.ndarray) -> None:  # fmt: skip
     """For each node ``k``: ``value[k]`` (Q,) the quantities at ``(states[k + 1], controls[k])``,
     ``d_x[k]`` (Q, 6) and ``d_u[k]`` (Q, 2) their central-difference gradients."""
     nq = value.shape[1]
@@ -142,13 +156,13 @@ def linearise_quantities(m: ModelArrays, states: np.ndarray, controls: np.ndarra
     eps = np.concatenate((_EPS_X, _EPS_U))
     for k in range(controls.shape[0]):
         z[:6], z[6:] = states[k + 1], controls[k]
-        _quantities(m, z[:6], z[6:], tau_s, value[k])
+        _quantities(m, z[:6], z[6:], tau_s, inv_2a, value[k])
         for j in range(8):
             zp[:] = z
             zp[j] = z[j] + eps[j]
-            _quantities(m, zp[:6], zp[6:], tau_s, plus)
+            _quantities(m, zp[:6], zp[6:], tau_s, inv_2a, plus)
             zp[j] = z[j] - eps[j]
-            _quantities(m, zp[:6], zp[6:], tau_s, minus)
+            _quantities(m, zp[:6], zp[6:], tau_s, inv_2a, minus)
             grad = d_x[k, :, j] if j < 6 else d_u[k, :, j - 6]
             for i in range(nq):
                 grad[i] = (plus[i] - minus[i]) / (2.0 * eps[j])
@@ -161,7 +175,7 @@ def constraint_rows(
     sensitivity: np.ndarray,
     control_scale: np.ndarray,
     limits: np.ndarray,
-    sink_time_s: float,
+    ground_margin: tuple[float, float],
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The linearised rows ``A dv <= b`` (scaled; see the module docstring).
 
@@ -172,7 +186,7 @@ def constraint_rows(
         sensitivity: ``G_k = d x_{k+1} / d v``, ``(N, 6, 2N)``.
         control_scale: Controls per unit of ``v`` (2,).
         limits: ``StateLimits.bounds()``.
-        sink_time_s: ``StateLimits.sink_time_s``.
+        ground_margin: ``StateLimits.ground_margin()``.
 
     Returns:
         ``(a, b, kind)``: rows ``(R, 2N)``, right-hand sides ``(R,)`` and each row's kind
@@ -182,7 +196,7 @@ def constraint_rows(
     value = np.empty((n, N_QUANTITIES))
     d_x = np.empty((n, N_QUANTITIES, 6))
     d_u = np.empty((n, N_QUANTITIES, 2))
-    linearise_quantities(m, states, controls, sink_time_s, value, d_x, d_u)
+    linearise_quantities(m, states, controls, *ground_margin, value, d_x, d_u)
     grad = np.einsum("kqs,ksv->kqv", d_x, sensitivity)  # (N, Q, 2N)
     for k in range(n):
         grad[k, :, 2 * k : 2 * k + 2] += d_u[k] * control_scale

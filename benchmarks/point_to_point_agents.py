@@ -46,6 +46,7 @@ from lucontrol_env.tasks.point_to_point_suite import (
 )
 from lucontrol_env.tasks.suites import Case
 
+REPO = Path(__file__).resolve().parents[1]
 #: E_max and Mach error of a "close" flight: within max(FACTOR x the oracle's, FLOOR).
 CLOSE_FACTOR = 2.0
 CLOSE_FLOOR_FT = 50.0
@@ -72,7 +73,15 @@ def suite_tasks(bounds_file: str | Path) -> dict[str, Any]:
     if doc.get("tables_sha256") != load_airframe().tables_sha256:
         raise ValueError(f"{bounds_file} was computed on other tables than the loaded ones")
     seed = int(doc.get("generator", {}).get("seed", -1))
-    return {"name": f"seed {seed}", "seed": seed, "file": str(bounds_file), "tasks": tasks}
+    return {"name": f"seed {seed}", "seed": seed, "file": shown_path(bounds_file), "tasks": tasks}
+
+
+def shown_path(path: str | Path) -> str:
+    """``path`` relative to the repository when inside it (as the reports show it), else as is."""
+    try:
+        return str(Path(path).resolve().relative_to(REPO))
+    except ValueError:
+        return str(path)
 
 
 def expand_entries(entries: list[str]) -> dict[str, list[str]]:
@@ -254,7 +263,7 @@ def markdown(result: dict[str, Any], command: str) -> str:
 
 def default_bounds_files() -> list[Path]:
     """The shipped suite and the suites bounded beside this report (docs/point_to_point_agents)."""
-    here = Path(__file__).resolve().parents[1] / "docs" / "point_to_point_agents"
+    here = REPO / "docs" / "point_to_point_agents"
     return [BOUNDS_FILE, *sorted(here.glob("oracle_bounds_seed*.json"))]
 
 

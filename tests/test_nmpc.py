@@ -161,8 +161,12 @@ def test_penalised_qp_is_the_bounded_least_squares_without_rows_and_keeps_a_row(
     assert best[0] == pytest.approx(lo[0], abs=1e-7)
 
 
-def test_constraint_rows_predict_the_change_of_the_constrained_quantities():
-    """The linearised rows against the quantities of a re-propagated prediction."""
+@pytest.mark.parametrize(
+    ("theta0", "pull_up_g"), [(0.08, None), (0.0, 2.0)], ids=["climbing", "sinking-pull-up"]
+)
+def test_constraint_rows_predict_the_change_of_the_constrained_quantities(theta0, pull_up_g):
+    """The linearised rows against the quantities of a re-propagated prediction (a sinking
+    flight with the pull-up term exercises the ground margin's quadratic part)."""
     from baselines.nmpc_constraints import (
         CONSTRAINT_SCALES,
         KINDS,
@@ -175,7 +179,7 @@ def test_constraint_rows_predict_the_change_of_the_constrained_quantities():
 
     policy = make_policy("nmpc", "LuChallenge1-v0", gym.make("LuChallenge1-v0"))
     m, n = policy._m, policy.horizon_s.size
-    x0 = np.array([900.0, 0.06, 0.08, 0.02, 10000.0, 0.0])
+    x0 = np.array([900.0, 0.06, theta0, 0.02, 10000.0, 0.0])
     u = np.tile([-0.03, 100.0], (n, 1))
     states, a, b = np.empty((n + 1, 6)), np.empty((n, 6, 6)), np.empty((n, 6, 2))
     zero = np.zeros(6)
@@ -186,8 +190,9 @@ def test_constraint_rows_predict_the_change_of_the_constrained_quantities():
         acc = a[k] @ acc
         acc[:, 2 * k : 2 * k + 2] += b[k] * policy._scale
         g[k] = acc
-    limits = StateLimits()
-    rows, rhs, _ = constraint_rows(m, states, u, g, policy._scale, limits.bounds(), 2.0)
+    limits = StateLimits(pull_up_g=pull_up_g)
+    margin = limits.ground_margin()
+    rows, rhs, _ = constraint_rows(m, states, u, g, policy._scale, limits.bounds(), margin)
     dv = 1e-3 * np.sin(np.arange(2 * n))
     moved = np.empty((n + 1, 6))
     u2 = u + dv.reshape(n, 2) * policy._scale
@@ -198,7 +203,7 @@ def test_constraint_rows_predict_the_change_of_the_constrained_quantities():
         block = slice(j * n, (j + 1) * n)
         after = np.empty((n, 6))
         for k in range(n):
-            _quantities(m, moved[k + 1], u2[k], 2.0, after[k])
+            _quantities(m, moved[k + 1], u2[k], *margin, after[k])
         exact = sign * (after[:, quantity] - limits.bounds()[j]) / CONSTRAINT_SCALES[quantity]
         linear = rows[block] @ dv - rhs[block]
         np.testing.assert_allclose(linear, exact, atol=2e-3 * max(1.0, np.abs(exact).max()))
@@ -213,6 +218,8 @@ def test_state_limits_and_settings_refuse_bad_values():
         StateLimits(alpha_range_deg=(-40.0, 20.0))
     with pytest.raises(ValueError, match="mach_max"):
         StateLimits(mach_max=3.0)
+    with pytest.raises(ValueError, match="pull_up_g"):
+        StateLimits(pull_up_g=0.0)
     with pytest.raises(ValueError, match="disturbance_gain"):
         NMPCPolicy(disturbance_gain=1.5)
     with pytest.raises(ValueError, match="trust_radius"):
@@ -236,3 +243,28 @@ def test_constraints_keep_the_climb_off_the_ground_where_the_unconstrained_law_c
     assert flown["before"]["crashed"]
     assert flown["after"]["finished"] and not flown["after"]["crashed"]
     assert flown["after"]["E_max_ft"] <= 1.01 * max(c.perturbation.values()) + 40.0
+
+
+def test_ground_margin_study_reports_what_each_setting_flies(tmp_path):
+    """The study, as a user runs it, on Table 1's first case: the shipped setting's row is the
+    shipped NMPC's flight (the leaderboard's E_bar of it), and every row reads back."""
+    import json
+
+    from benchmarks.leaderboard.config import LeaderboardConfig
+    from benchmarks.leaderboard.runner import run_leaderboard
+    from tests.cli_run import run_lucontrol
+
+    r = run_lucontrol("report", "nmpc-ground-margin", "--suites", "table1", "--max-cases", "1",
+                      "--out", str(tmp_path))  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    rows = json.loads((tmp_path / "nmpc_ground_margin.json").read_text())["rows"]
+    assert [row["margin"] for row in rows][0] == {}
+    board = run_leaderboard(
+        LeaderboardConfig(entries=["nmpc"], suites=("table1",), max_cases=1), progress=False
+    )
+    (case,) = board["entries"][0]["suites"]["table1"]["cases"]
+    assert rows[0]["suites"]["table1"]["E_bar_star_ft"][case["case"]] == case["E_bar_ft"]
+    assert (
+        "| tau 0 s, pull-up 1.5 g, clearance 25 ft | 0 of 1"
+        in (tmp_path / "nmpc_ground_margin.md").read_text()
+    )

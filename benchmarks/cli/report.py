@@ -4,6 +4,7 @@
 against installed thrust), ``oracle-bounds`` (the oracle's bounds of the Challenge and
 point-to-point tasks), ``lu3-diagnosis`` (why Lu III moves altitude the wrong way on gentle tasks),
 ``nmpc-failures`` (the NMPC's failure classes before and after its state constraints),
+``nmpc-ground-margin`` (what the NMPC's ground margin costs on Table 2 and buys on the Monte-Carlo study),
 ``point-to-point-agents`` (agents against the oracle task by task), ``learning-curves`` and ``ray-scaling`` (the Monte-Carlo study on a Ray cluster against the local backend).
 """
 
@@ -24,7 +25,8 @@ from benchmarks import (
     ray_scaling,
 )
 from benchmarks.cli._output import refuse_package_path
-from benchmarks.reproduction import lu3_diagnosis, nmpc_failures
+from benchmarks.leaderboard.config import SUITE_TITLES
+from benchmarks.reproduction import lu3_diagnosis, nmpc_failures, nmpc_ground_margin
 from lucontrol_env.io import atomic_write_text
 from lucontrol_env.tasks.point_to_point_suite import (
     BOUNDS_FILE,
@@ -117,6 +119,9 @@ def _learning_curves(args: argparse.Namespace) -> int:
     out = Path(args.out)
     refuse_package_path(str(out), "--out")
     tasks = learning_curves.summarise(args.runs)
+    for t in tasks.values():  # as the reports show paths: relative to the repository
+        t["models"] = [point_to_point_agents.shown_path(m) for m in t["models"]]
+        t["runs"] = [point_to_point_agents.shown_path(r) for r in t["runs"]]
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "learning_curves.json", json.dumps(tasks, indent=1) + "\n")
     learning_curves.plot_curves(tasks, out / "learning_curves.png")
@@ -131,6 +136,19 @@ def _learning_curves(args: argparse.Namespace) -> int:
                 f"{t['seeds']} (oracle {bound:,.1f} ft); Mach error IQM {f['max_mach_error_iqm']:.4f}"
             )
     sys.stderr.write(f"wrote {out / 'learning_curves.json'}, {out / 'learning_curves.png'}\n")
+    return 0
+
+
+def _nmpc_ground_margin(args: argparse.Namespace) -> int:
+    out = Path(args.out)
+    refuse_package_path(str(out), "--out")
+    rows = nmpc_ground_margin.study(tuple(args.suites), max_cases=args.max_cases)
+    command = "lucontrol report nmpc-ground-margin --suites " + " ".join(args.suites)
+    if args.max_cases is not None:
+        command += f" --max-cases {args.max_cases}"
+    for path in nmpc_ground_margin.write(rows, out, command):
+        sys.stderr.write(f"wrote {path}\n")
+    print(nmpc_ground_margin.markdown(rows, command))
     return 0
 
 
@@ -224,6 +242,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     )  # fmt: skip
     r.add_argument("--out", default="docs", help="folder of the Markdown, JSON and figure")
     r.set_defaults(func=_nmpc_failures)
+
+    r = reports.add_parser(
+        "nmpc-ground-margin", help=_first_line(nmpc_ground_margin.__doc__),
+        description=nmpc_ground_margin.__doc__,
+    )  # fmt: skip
+    r.add_argument("--suites", nargs="+", default=list(nmpc_ground_margin.DEFAULT_SUITES),
+                   choices=sorted(SUITE_TITLES), help="leaderboard suites to fly")  # fmt: skip
+    r.add_argument("--max-cases", type=int, default=None, help="the first N cases of each suite")
+    r.add_argument("--out", default="docs/nmpc", help="folder of the JSON and Markdown")
+    r.set_defaults(func=_nmpc_ground_margin)
 
     r = reports.add_parser(
         "point-to-point-agents", help=_first_line(point_to_point_agents.__doc__),

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -62,40 +63,50 @@ def _make_env(env_id: str, control_dt_s: float, env_args: dict[str, Any] | None 
 
 
 def resolve_entry(
-    spec: str, env_id: str, env_args: dict[str, Any] | None = None
+    spec: str,
+    env_id: str,
+    env_args: dict[str, Any] | None = None,
+    make: Callable[[str, str, Any], Any] = make_policy,
 ) -> tuple[Any, float]:
     """Build ``(policy, control_dt_s)`` for one entry on one env id: the policy's control interval
-    (``policy.control_dt_s`` if set, else the default) and the policy for the env at it.
+    (``policy.control_dt_s`` if set, else the default) and the policy for the env at it, built by
+    ``make(spec, env_id, env)`` (the registry's ``make_policy``, or a variant's factory).
 
     Raises:
         ValueError: The spec names nothing, or the policy cannot fly this env (e.g. open-loop on
             a reference without stored controls).
     """
     env = _make_env(env_id, DEFAULT_CONTROL_DT_S, env_args)
-    policy = make_policy(spec, env_id, env)
+    policy = make(spec, env_id, env)
     dt = policy_control_dt_s(policy)
     if not math.isclose(dt, env.control_dt_s):
         env = _make_env(env_id, dt, env_args)
-        policy = make_policy(spec, env_id, env)
+        policy = make(spec, env_id, env)
     return policy, dt
 
 
-def fly_cases(spec: str, env_id: str, cases: list[Any]) -> tuple[float, list[FlightResult]]:
-    """Fly ``cases`` (all of ``env_id``) with one entry in one vector env, with batched predictions
-    (falling back to one flight at a time if the policy does not take a batch).
+def fly_cases(
+    spec: str,
+    env_id: str,
+    cases: list[Any],
+    make: Callable[[str, str, Any], Any] = make_policy,
+) -> tuple[float, list[FlightResult]]:
+    """Fly ``cases`` (all of ``env_id``) with one entry (built by ``make``, see ``resolve_entry``)
+    in one vector env, with batched predictions (falling back to one flight at a time if the
+    policy does not take a batch).
 
     Returns:
         ``(control_dt_s, results)`` in the order of ``cases``.
     """
     # Cases of one chunk share their task arguments (point-to-point tasks; see leaderboard_tasks).
     env_args = dict(getattr(cases[0], "env_args", {}) or {}) if cases else {}
-    policy, dt = resolve_entry(spec, env_id, env_args)
+    policy, dt = resolve_entry(spec, env_id, env_args, make)
     try:
         return dt, _fly(policy, env_id, dt, cases, env_args)
     except BatchRefused:
         out = []
         for case in cases:
-            policy, dt = resolve_entry(spec, env_id, env_args)
+            policy, dt = resolve_entry(spec, env_id, env_args, make)
             out += _fly(policy, env_id, dt, [case], env_args, one_at_a_time=True)
         return dt, out
 
