@@ -18,7 +18,7 @@ Weights: ``s_h = 5 ft``, ``s_V = 4 ft/s`` (0.004 Mach at 1,000 ft/s: the Mach li
 ``s_theta = 20 deg`` (a weak regulariser: the tasks score altitude and Mach, and the Eq. 37 pitch
 reference does not follow the altitude reference), ``s_du = (2 deg, 20 deg)`` per interval.
 
-*State constraints* (``baselines.nmpc_constraints.StateLimits``): the ground with a sink-time
+*State constraints* (``baselines.nmpc_constraints.StateLimits``): the ground with a pull-up
 margin, angle of attack, Mach, load factor, pitch rate and pitch attitude, linearised along the
 prediction. *Offset-free prediction* (``baselines.nmpc_disturbance``): a constant disturbance
 ``w`` on the derivatives of ``(V, alpha, q)``, estimated from the observations alone (the one-step
