@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy.stats import trim_mean
 
 from baselines.pretrained import group_members, pretrained_info
 from benchmarks.leaderboard.flights import fly_cases
@@ -104,7 +105,8 @@ def best_scripted(
 
 
 def _iqm(values: list[float]) -> float:
-    return float(interval_estimates({"x": np.asarray([values], dtype=np.float64)})["x"]["iqm_ft"])
+    """The interquartile mean (rliable's ``aggregate_iqm`` of one run: the 25 % trimmed mean)."""
+    return float(trim_mean(np.asarray(values, dtype=np.float64), 0.25))
 
 
 def suite_lines(

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from benchmarks.learning_curves import suite_lines
 from benchmarks.point_to_point_agents import group_summary, judge_flight, run_summary
 from lucontrol_env.tasks.point_to_point_suite import BOUNDS_FILE
 from tests.cli_run import run_lucontrol
@@ -90,8 +91,6 @@ def test_the_report_refuses_a_bounds_file_without_point_to_point_tasks(tmp_path:
 
 
 def test_the_family_learning_curve_lines_are_suite_iqms():
-    from benchmarks.learning_curves import suite_lines
-
     doc = json.loads(BOUNDS_FILE.read_text())
     oracle_e_max = [t["oracle"]["E_max_ft"] for t in doc["tasks"] if t["kind"] != "challenge"]
     oracle, best = suite_lines()
