@@ -43,13 +43,14 @@ LEADERBOARD_FILE = Path(__file__).resolve().parents[1] / "docs" / "leaderboard" 
 
 
 def run_info(source: str | Path) -> dict[str, Any]:
-    """Env id, seed, model file and metrics file of a training run folder or a shipped agent's
-    name (its ``NAME_metrics.npz`` is the run's ``eval/metrics.npz``, shipped with it)."""
+    """Env id, algorithm, seed, model file and metrics file of a training run folder or a shipped
+    agent's name (its ``NAME_metrics.npz`` is the run's ``eval/metrics.npz``, shipped with it)."""
     meta = pretrained_info(str(source))
     if meta is not None and "path" in meta:
         model = Path(meta["path"])
         return {
-            "env_id": meta["env_id"], "seed": int(meta["seed"]), "run": str(source),
+            "env_id": meta["env_id"], "algo": str(meta.get("algo", "?")),
+            "seed": int(meta["seed"]), "run": str(source),
             "model": str(model), "metrics": str(model.with_name(model.stem + "_metrics.npz")),
         }  # fmt: skip
     run = Path(source)
@@ -58,7 +59,8 @@ def run_info(source: str | Path) -> dict[str, Any]:
     config = json.loads((run / "config.json").read_text())
     env_id = config.get("env_id") or config.get("env_ids", ["?"])[0]
     return {
-        "env_id": env_id, "seed": int(config.get("seed", 0)), "run": str(run),
+        "env_id": env_id, "algo": str(config.get("algo", "?")),
+        "seed": int(config.get("seed", 0)), "run": str(run),
         "model": str(run / "model.zip"), "metrics": str(run / "eval" / "metrics.npz"),
     }  # fmt: skip
 
@@ -208,6 +210,12 @@ def summarise(sources: list[str], fly_final: bool = True) -> dict[str, dict[str,
         by_env.setdefault(info["env_id"], []).append(info)
     out: dict[str, dict[str, Any]] = {}
     for env_id, infos in sorted(by_env.items()):
+        algos = sorted({r["algo"] for r in infos})
+        if len(algos) > 1:
+            raise ValueError(
+                f"{env_id}: runs of {', '.join(algos)} given together; a curve is one algorithm's "
+                "seeds, so report each algorithm on its own (with its own --out)"
+            )
         infos.sort(key=lambda r: r["seed"])
         with_metrics = [m for m in (run_metrics(r["run"]) for r in infos) if m is not None]
         task = "task " + env_id.removeprefix("LuChallenge").removesuffix("-v0")
@@ -216,7 +224,7 @@ def summarise(sources: list[str], fly_final: bool = True) -> dict[str, dict[str,
         if env_id.startswith("LuChallenge"):
             best = best_scripted(task)
         out[env_id] = {
-            "label": "PPO",
+            "label": algos[0].upper(),
             "runs": [r["run"] for r in infos],
             "models": [r["model"] for r in infos],
             "seeds": [r["seed"] for r in infos],

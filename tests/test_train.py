@@ -94,6 +94,37 @@ def test_wide_reward_keeps_a_gradient_at_large_altitude_errors():
     )
 
 
+def test_no_pitch_reward_is_the_env_reward_without_its_pitch_term():
+    import gymnasium as gym
+
+    from baselines.rl.wrappers import NoPitchReward, WideSpeedReward
+
+    env = WideSpeedReward(NoPitchReward(gym.make("LuChallenge1-v0", control_dt_s=0.1)))
+    env.reset(seed=0)
+    wide = WideSpeedReward(gym.make("LuChallenge1-v0", control_dt_s=0.1))
+    wide.reset(seed=0)
+    for a in ([0.3, -0.2], [0.0, 0.4], [-0.5, 0.1]):
+        obs, r, *_, info = env.step(np.array(a, dtype=np.float32))
+        _, r_wide, *_, info_wide = wide.step(np.array(a, dtype=np.float32))
+        assert info["reward_pitch"] > 0.5  # the term removed is not negligible
+        assert r == pytest.approx(r_wide - 0.2 * info["reward_pitch"], abs=1e-5)
+        assert info["env_reward"] == info_wide["env_reward"]  # the env's own, kept
+
+
+def test_peak_altitude_reward_slope_grows_with_the_error_and_never_goes_negative():
+    from baselines.rl.wrappers import peak_altitude_reward
+
+    obs = np.zeros((5, 40), dtype=np.float32)
+    obs[:, 28] = np.array([0.0, 100.0, 200.0, 500.0, 3000.0]) / 500.0  # h errors, ft
+    term = peak_altitude_reward(obs)
+    slope_100 = (peak_altitude_reward(obs[1:2] * 0.99) - term[1]) / 1.0  # per ft, at 100 ft
+    slope_200 = (peak_altitude_reward(obs[2:3] * 0.995) - term[2]) / 1.0  # per ft, at 200 ft
+    assert term[0] == pytest.approx(2.0)
+    assert slope_200[0] == pytest.approx(2 * slope_100[0], rel=0.02)
+    assert slope_100[0] * 100 == pytest.approx(0.16, rel=0.02)
+    assert term[3] == 0.0 and term[4] == 0.0
+
+
 def test_climb_randomisation_keeps_the_aircraft_above_ground():
     from lucontrol_env.tasks.scenarios import parse_randomisation
 

@@ -17,10 +17,13 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs
 from baselines.rl.wrappers import (
     INCREMENT_GAIN,
     AccelerationReward,
+    NoPitchReward,
+    PeakAltitudeReward,
     TrainingReward,
     TrainingRewardWide,
     WideSpeedReward,
     incremental_to_env_action,
+    peak_altitude_reward,
     tracking_reward,
 )
 from lucontrol_env.sim.kernel import TERMINAL_PENALTY, W_SMOOTH
@@ -115,7 +118,7 @@ class VecWideSpeedReward(VecEnvWrapper):
         for i in np.flatnonzero(dones):
             after[i] = infos[i]["terminal_observation"]
         for info, reward in zip(infos, rewards, strict=True):
-            info["env_reward"] = float(reward)
+            info.setdefault("env_reward", float(reward))
         shaped = np.asarray(rewards, dtype=np.float64) + tracking_reward(after, self.TERMS)
         return obs, shaped.astype(np.float32), dones, infos
 
@@ -126,6 +129,31 @@ class VecAccelerationReward(VecWideSpeedReward):
     TERMS = AccelerationReward.TERMS
 
 
+class VecNoPitchReward(VecWideSpeedReward):
+    """``baselines.rl.wrappers.NoPitchReward`` for a VecEnv."""
+
+    TERMS = NoPitchReward.TERMS
+
+
+class VecPeakAltitudeReward(VecEnvWrapper):
+    """``baselines.rl.wrappers.PeakAltitudeReward`` for a VecEnv (ended environments are scored on
+    ``infos[i]["terminal_observation"]``)."""
+
+    def reset(self) -> np.ndarray:
+        return _array(self.venv.reset())
+
+    def step_wait(self) -> Any:
+        obs, rewards, dones, infos = self.venv.step_wait()
+        after = np.array(obs, dtype=np.float32, copy=True)
+        for i in np.flatnonzero(dones):
+            after[i] = infos[i]["terminal_observation"]
+        for info, reward in zip(infos, rewards, strict=True):
+            info.setdefault("env_reward", float(reward))
+        term = peak_altitude_reward(after, PeakAltitudeReward.WEIGHT, PeakAltitudeReward.SCALE_FT)
+        shaped = np.asarray(rewards, dtype=np.float64) + term
+        return obs, shaped.astype(np.float32), dones, infos
+
+
 #: Per-env wrapper (class name) -> its batched version (``None``: nothing to do on the vector env,
 #: whose infos carry ``episode_metrics`` already).
 VEC_EQUIVALENTS: dict[str, type[VecEnvWrapper] | None] = {
@@ -134,5 +162,7 @@ VEC_EQUIVALENTS: dict[str, type[VecEnvWrapper] | None] = {
     "TrainingRewardWide": VecTrainingRewardWide,
     "WideSpeedReward": VecWideSpeedReward,
     "AccelerationReward": VecAccelerationReward,
+    "PeakAltitudeReward": VecPeakAltitudeReward,
+    "NoPitchReward": VecNoPitchReward,
     "EpisodeMetricsInfo": None,
 }

@@ -26,6 +26,9 @@ __all__ = [
     "WideSpeedReward",
     "AccelerationReward",
     "ManoeuvreReward",
+    "PeakAltitudeReward",
+    "NoPitchReward",
+    "peak_altitude_reward",
     "episode_metric_means",
     "incremental_to_env_action",
     "tracking_reward",
@@ -110,7 +113,7 @@ class WideSpeedReward(gym.Wrapper):
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
-        info["env_reward"] = reward
+        info.setdefault("env_reward", reward)
         return (
             obs,
             float(reward) + float(tracking_reward(obs, self.TERMS)),
@@ -146,6 +149,54 @@ class ManoeuvreReward(WideSpeedReward):
     """
 
     TERMS = ((IH, 0.3, 2000.0), (IV, 0.5, 600.0))
+
+
+class NoPitchReward(WideSpeedReward):
+    """The inner reward without the env's pitch term, for tasks judged on altitude and Mach alone:
+
+        r = r_in - 0.2 exp(-|e_theta| / 5 deg).
+
+    On a Challenge task the pitch reference moves from trim to trim with a 20 s time constant,
+    while a 200 ft step in 1.5 s needs the nose up by several degrees at once: the env's pitch term
+    charges about 0.13 per step for 5 deg of that pitch-up, against the 0.14 per step its altitude
+    term gains from halving a 200 ft error. Without the term nothing is charged for the attitude a
+    manoeuvre needs; altitude, speed, smoothness and the crash penalty remain.
+    """
+
+    TERMS = ((ITHETA, -0.2, 5.0 * np.pi / 180.0),)
+
+
+class PeakAltitudeReward(gym.Wrapper):
+    """The inner reward plus a term whose slope grows with the altitude error, for tasks judged by
+    their largest error (E_max):
+
+        r = r_in + W max(0, 1 - (e_h / E)^2),   W = 2, E = 500 ft.
+
+    The env's altitude term ``0.6 exp(-|e_h| / 200 ft)`` is concave in the error: its slope falls
+    from 0.30 per 100 ft at 0 to 0.11 at 200 ft, so the first seconds of a 200 ft step (where
+    E_max is made) pay least for being closed fast. This term's slope is ``2 W e_h / E^2``: 0.16
+    per 100 ft at 100 ft of error, 0.32 at 200 ft, 0 at none. It is never negative, so no state
+    pays more to stay in than a crash costs. Stacks after another shaping wrapper (which keeps
+    ``info["env_reward"]``; this one sets it only when nothing before it has).
+    """
+
+    WEIGHT: float = 2.0
+    SCALE_FT: float = 500.0
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        info.setdefault("env_reward", reward)
+        shaped = float(reward) + float(peak_altitude_reward(obs, self.WEIGHT, self.SCALE_FT))
+        return obs, shaped, terminated, truncated, info
+
+
+def peak_altitude_reward(
+    observation: np.ndarray, weight: float = 2.0, scale_ft: float = 500.0
+) -> np.ndarray:
+    """``PeakAltitudeReward``'s term for observation(s) (40,) or (N, 40):
+    ``weight * max(0, 1 - (e_h / scale_ft)^2)`` of the observation's altitude error."""
+    e_h = decode_observation(observation).error[..., IH]
+    return weight * np.maximum(0.0, 1.0 - (e_h / scale_ft) ** 2)
 
 
 def tracking_reward(

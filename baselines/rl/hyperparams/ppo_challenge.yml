@@ -12,6 +12,9 @@
 # WideSpeedReward's wide speed term (the env's is flat beyond ~100 ft/s of error), on task 3 (Mach
 # 0.5 to 1.4) AccelerationReward's stronger and wider one.
 # normalize: observations by running mean/std, rewards by the running return std.
+# Learning rate: on tasks 1 and 2 it falls linearly from 3e-4 to 0 (the Zoo's lin_3e-4), so the
+# final model is the one the last, smallest updates settle on; task 3's agents were trained at a
+# constant 3e-4.
 
 LuChallenge1-v0: &ppo-challenge
   n_envs: 64
@@ -22,7 +25,7 @@ LuChallenge1-v0: &ppo-challenge
   n_epochs: 10
   gamma: 0.99
   gae_lambda: 0.95
-  learning_rate: !!float 3e-4
+  learning_rate: lin_3e-4
   ent_coef: 0.0
   clip_range: 0.2
   max_grad_norm: 0.5
@@ -47,6 +50,7 @@ LuChallenge2-v0: &ppo-challenge-speed
 
 LuChallenge3-v0:
   <<: *ppo-challenge
+  learning_rate: !!float 3e-4
   env_wrapper:
     - baselines.rl.wrappers.IncrementalAction
     - baselines.rl.wrappers.AccelerationReward
