@@ -236,12 +236,26 @@ def test_rl_zoo_trains_with_our_hyperparameters(tmp_path):
     [("ppo.yml", "LuChallenge1-v0"), ("ppo_challenge.yml", "LuChallenge2-v0")],
 )
 def test_batched_wrappers_match_the_per_env_wrappers(conf, env_id):
+    _assert_batched_stack_matches(str(HYPERPARAMS_DIR / conf), env_id)
+
+
+def test_batched_reward_studies_match_the_per_env_wrappers(tmp_path):
+    entry = yaml.safe_load((HYPERPARAMS_DIR / "ppo_challenge.yml").read_text())["LuChallenge1-v0"]
+    entry["env_wrapper"] = [
+        f"baselines.rl.wrappers.{name}"
+        for name in ("IncrementalAction", "NoPitchReward", "WideSpeedReward",
+                     "PeakAltitudeReward", "EpisodeMetricsInfo")
+    ]  # fmt: skip
+    path = tmp_path / "studies.yml"
+    path.write_text(yaml.safe_dump({"LuChallenge1-v0": entry}))
+    _assert_batched_stack_matches(str(path), "LuChallenge1-v0")
+
+
+def _assert_batched_stack_matches(hyperparams_file, env_id):
     from baselines.rl.config import TrainConfig
     from baselines.rl.train import load_entry, make_vec_env
 
-    cfg = TrainConfig(
-        algo="ppo", env_id=env_id, n_envs=3, hyperparams_file=str(HYPERPARAMS_DIR / conf)
-    )
+    cfg = TrainConfig(algo="ppo", env_id=env_id, n_envs=3, hyperparams_file=hyperparams_file)
     entry = load_entry(cfg)
     entry.env_kwargs = {"control_dt_s": 0.1}  # no randomisation: both stacks fly the same cases
     native = make_vec_env(cfg, entry, 3, 0, None, "native")

@@ -119,8 +119,12 @@ class VecWideSpeedReward(VecEnvWrapper):
             after[i] = infos[i]["terminal_observation"]
         for info, reward in zip(infos, rewards, strict=True):
             info.setdefault("env_reward", float(reward))
-        shaped = np.asarray(rewards, dtype=np.float64) + tracking_reward(after, self.TERMS)
+        shaped = np.asarray(rewards, dtype=np.float64) + self.shaping(after)
         return obs, shaped.astype(np.float32), dones, infos
+
+    def shaping(self, observations: np.ndarray) -> np.ndarray:
+        """The term added to each environment's reward, from its observation after the step."""
+        return tracking_reward(observations, self.TERMS)
 
 
 class VecAccelerationReward(VecWideSpeedReward):
@@ -135,23 +139,13 @@ class VecNoPitchReward(VecWideSpeedReward):
     TERMS = NoPitchReward.TERMS
 
 
-class VecPeakAltitudeReward(VecEnvWrapper):
-    """``baselines.rl.wrappers.PeakAltitudeReward`` for a VecEnv (ended environments are scored on
-    ``infos[i]["terminal_observation"]``)."""
+class VecPeakAltitudeReward(VecWideSpeedReward):
+    """``baselines.rl.wrappers.PeakAltitudeReward`` for a VecEnv."""
 
-    def reset(self) -> np.ndarray:
-        return _array(self.venv.reset())
-
-    def step_wait(self) -> Any:
-        obs, rewards, dones, infos = self.venv.step_wait()
-        after = np.array(obs, dtype=np.float32, copy=True)
-        for i in np.flatnonzero(dones):
-            after[i] = infos[i]["terminal_observation"]
-        for info, reward in zip(infos, rewards, strict=True):
-            info.setdefault("env_reward", float(reward))
-        term = peak_altitude_reward(after, PeakAltitudeReward.WEIGHT, PeakAltitudeReward.SCALE_FT)
-        shaped = np.asarray(rewards, dtype=np.float64) + term
-        return obs, shaped.astype(np.float32), dones, infos
+    def shaping(self, observations: np.ndarray) -> np.ndarray:
+        return peak_altitude_reward(
+            observations, PeakAltitudeReward.WEIGHT, PeakAltitudeReward.SCALE_FT
+        )
 
 
 #: Per-env wrapper (class name) -> its batched version (``None``: nothing to do on the vector env,
