@@ -335,7 +335,9 @@ def test_thrust_lookup_beyond_an_edge_holds_the_edge_value(throttle, altitude, m
     # Net thrust may be negative at idle: the F100 deck's idle column is below zero at high Mach
     # and low altitude, where ram drag exceeds the gross thrust (-3,600 lbf per engine at sea
     # level, Mach 1.0).
-    assert M.thrust_lbf.min() <= value <= M.thrust_lbf.max()
+    # A convex combination of the table's values, to the rounding of its weights.
+    tol = 1e-9 * float(np.abs(M.thrust_lbf).max())
+    assert M.thrust_lbf.min() - tol <= value <= M.thrust_lbf.max() + tol
 
 
 @QUICK
