@@ -114,13 +114,11 @@ class WideSpeedReward(gym.Wrapper):
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
         info.setdefault("env_reward", reward)
-        return (
-            obs,
-            float(reward) + float(tracking_reward(obs, self.TERMS)),
-            terminated,
-            truncated,
-            info,
-        )
+        return obs, float(reward) + float(self.shaping(obs)), terminated, truncated, info
+
+    def shaping(self, observation: np.ndarray) -> np.ndarray:
+        """The term added to the inner reward, from the observation after the step."""
+        return tracking_reward(observation, self.TERMS)
 
 
 class AccelerationReward(WideSpeedReward):
@@ -166,7 +164,7 @@ class NoPitchReward(WideSpeedReward):
     TERMS = ((ITHETA, -0.2, 5.0 * np.pi / 180.0),)
 
 
-class PeakAltitudeReward(gym.Wrapper):
+class PeakAltitudeReward(WideSpeedReward):
     """The inner reward plus a term whose slope grows with the altitude error, for tasks judged by
     their largest error (E_max):
 
@@ -183,11 +181,8 @@ class PeakAltitudeReward(gym.Wrapper):
     WEIGHT: float = 2.0
     SCALE_FT: float = 500.0
 
-    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        info.setdefault("env_reward", reward)
-        shaped = float(reward) + float(peak_altitude_reward(obs, self.WEIGHT, self.SCALE_FT))
-        return obs, shaped, terminated, truncated, info
+    def shaping(self, observation: np.ndarray) -> np.ndarray:
+        return peak_altitude_reward(observation, self.WEIGHT, self.SCALE_FT)
 
 
 def peak_altitude_reward(
