@@ -18,7 +18,10 @@ agents task by task).
 
 ``final_flights`` flies each run's final model on the task's nominal start, under the paper's
 wind, with the aerodynamics scaled by 0.7 and 1.3, and from each of Table 1's start perturbations,
-and gives per case the E_max and Mach error of every seed and their IQM with its interval.
+and gives per case the E_max and Mach error of every seed and their IQM with its interval. Each
+case is set against its bound: the nominal start's for the nominal, wind and aerodynamic cases,
+and for a Table 1 start that start's own (``docs/learning_curves/start_bounds.json``, made by
+``lucontrol report oracle-bounds --table1-starts``; a start without one shows none).
 """
 
 from __future__ import annotations
@@ -36,10 +39,49 @@ from benchmarks.leaderboard.flights import fly_cases
 from benchmarks.leaderboard.seed_stats import interval_estimates
 from lucontrol_env.figures import pyplot
 from lucontrol_env.io import atomic_write_bytes
+from lucontrol_env.model.airframe import load_airframe
 from lucontrol_env.tasks.point_to_point_suite import BOUNDS_FILE, POINT_TO_POINT_ENV_ID
 from lucontrol_env.tasks.suites import SUITES, Case
 
 LEADERBOARD_FILE = Path(__file__).resolve().parents[1] / "docs" / "leaderboard" / "leaderboard.json"
+START_BOUNDS_FILE = (
+    Path(__file__).resolve().parents[1] / "docs" / "learning_curves" / "start_bounds.json"
+)
+
+
+def start_bounds(
+    env_id: str, bounds_file: str | Path = START_BOUNDS_FILE
+) -> dict[str, dict[str, float]]:
+    """Table 1 start name -> ``{"E_max_ft", "max_mach_error"}`` of the oracle of ``env_id``
+    from that start (``lucontrol report oracle-bounds --table1-starts``); empty if the file is
+    missing or was made on other tables (then no start has a bound)."""
+    path = Path(bounds_file)
+    if not path.is_file():
+        return {}
+    doc = json.loads(path.read_text())
+    if doc.get("tables_sha256") != load_airframe().tables_sha256:
+        return {}
+    return {
+        t["start"]: {"E_max_ft": t["oracle"]["E_max_ft"],
+                     "max_mach_error": t["oracle"]["max_mach_error"]}
+        for t in doc.get("tasks", [])
+        if t.get("env_id") == env_id and t.get("start") and t.get("oracle")
+    }  # fmt: skip
+
+
+def case_bounds(
+    env_id: str, nominal: dict[str, float] | None, starts: dict[str, dict[str, float]]
+) -> dict[str, float | None]:
+    """Each final case's bound (E_max, ft): a Table 1 start's own where computed (``None`` if
+    not), the nominal start's for the others."""
+    table1 = {c.name for c in SUITES["table1"]}
+    out: dict[str, float | None] = {}
+    for case in final_cases(env_id):
+        if case.name in table1:
+            out[case.name] = starts[case.name]["E_max_ft"] if case.name in starts else None
+        else:
+            out[case.name] = nominal["E_max_ft"] if nominal else None
+    return out
 
 
 def run_info(source: str | Path) -> dict[str, Any]:
@@ -236,7 +278,10 @@ def summarise(sources: list[str], fly_final: bool = True) -> dict[str, dict[str,
             "best_scripted": best,
         }
         if fly_final and not family:
-            out[env_id]["final"] = final_flights(env_id, out[env_id]["models"])
+            final = final_flights(env_id, out[env_id]["models"])
+            for name, bound in case_bounds(env_id, oracle, start_bounds(env_id)).items():
+                final["cases"][name]["bound_E_max_ft"] = bound
+            out[env_id]["final"] = final
     return out
 
 
@@ -321,18 +366,22 @@ def markdown(tasks: dict[str, dict[str, Any]], command: str) -> str:
         lines += [
             "",
             "Each seed's final model flown on the case (deterministic); IQM [95 % interval] over "
-            "the seeds.",
+            "the seeds. The bound: the oracle's E_max from the nominal start for the nominal, "
+            "wind and aerodynamic cases, from the case's own start for Table 1's starts "
+            "(`lucontrol report oracle-bounds --table1-starts`; '-' where not computed).",
             "",
-            "| case | E_max per seed, ft | E_max IQM [95 %], ft | x oracle | Mach error per seed "
-            "| failed |",
-            "|---|---|---|---|---|---|",
+            "| case | E_max per seed, ft | E_max IQM [95 %], ft | bound, ft | x bound "
+            "| Mach error per seed | failed |",
+            "|---|---|---|---|---|---|---|",
         ]
         for name, f in final["cases"].items():
-            ratio = f"{f['E_max_iqm_ft'] / o['E_max_ft']:.2f}" if o else "-"
+            bound = f.get("bound_E_max_ft")
+            shown = f"{bound:,.1f}" if bound else "-"
+            ratio = f"{f['E_max_iqm_ft'] / bound:.2f}" if bound else "-"
             lines.append(
                 f"| {name} | {', '.join(f'{x:,.1f}' for x in f['E_max_ft'])} | "
                 f"{f['E_max_iqm_ft']:,.1f} [{f['E_max_ci_ft'][0]:,.1f}, {f['E_max_ci_ft'][1]:,.1f}] "
-                f"| {ratio} | {', '.join(f'{x:.4f}' for x in f['max_mach_error'])} | "
+                f"| {shown} | {ratio} | {', '.join(f'{x:.4f}' for x in f['max_mach_error'])} | "
                 f"{sum(f['failed'])} |"
             )
     return "\n".join(lines) + "\n"

@@ -2,7 +2,7 @@
 
     lucontrol report oracle-bounds (--out FILE | --update-shipped-bounds)
         [--n 24] [--seed 2026] [--intervals 200] [--coarse-intervals 40] [--only NAME ...]
-        [--no-challenge]
+        [--no-challenge | --table1-starts]
 
 Every task is solved by ``benchmarks.oracle_runs.oracle_bound`` (the same as
 ``lucontrol oracle``; each entry stores its own command line) and the file is rewritten, whole and
@@ -10,6 +10,9 @@ atomically, after each task, so an interrupted run keeps every finished task (``
 whether all are there) and a rerun skips those already computed on the same tables and settings.
 The file records the suite generator (seed, size), the tables' hash and this command. With
 ``--no-challenge`` the file holds the point-to-point tasks alone (a suite drawn with another seed).
+With ``--table1-starts`` it holds the three Challenge tasks from each of the paper's Table 1 start
+perturbations (``task 1: +5 deg alpha0`` ...), each start's own bound (a +200 ft start already
+costs 200 ft), and no point-to-point task.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from lucontrol_env.model.airframe import load_airframe
 from lucontrol_env.model.provenance import model_stamp
 from lucontrol_env.tasks.catalog import CHALLENGE_IDS
 from lucontrol_env.tasks.point_to_point_suite import POINT_TO_POINT_ENV_ID, point_to_point_tasks
+from lucontrol_env.tasks.suites import SUITES
 from lucontrol_env.trajopt.oracle import OracleSettings
 
 #: The command that makes the bounds file (stored in it, without its options).
@@ -43,6 +47,16 @@ def task_list(n: int, seed: int, challenge: bool = True) -> list[dict[str, Any]]
     for t in point_to_point_tasks(n, seed):
         tasks.append({**t, "env_id": POINT_TO_POINT_ENV_ID})
     return tasks
+
+
+def start_task_list() -> list[dict[str, Any]]:
+    """The Challenge tasks from each of Table 1's start perturbations (``--table1-starts``)."""
+    return [
+        {"name": f"task {k}: {case.name}", "kind": "challenge-start", "env_id": env_id,
+         "env_args": {}, "start": case.name, "perturbation": dict(case.perturbation)}
+        for k, env_id in CHALLENGE_IDS.items()
+        for case in SUITES["table1"]
+    ]  # fmt: skip
 
 
 def _describe(args: dict[str, float]) -> str:
@@ -73,6 +87,8 @@ def bounds_markdown(doc: dict[str, Any]) -> str:
     for t in doc["tasks"]:
         o = t["oracle"]
         what = _describe(t["env_args"]) if t["env_args"] else "Challenge task (Sec. VI)"
+        if t.get("start"):
+            what = f"Challenge task (Sec. VI), start {t['start']}"
         lines.append(
             f"| {t['name']} | {what} | {o['E_max_ft']:.1f} | {o['optimiser']['E_max_ft']:.1f} | "
             f"{o['E_bar_ft']:.2f} | {o['max_mach_error']:.4f} | "
@@ -84,9 +100,19 @@ def bounds_markdown(doc: dict[str, Any]) -> str:
 
 
 def bounds_command(
-    n: int, seed: int, intervals: int, coarse_intervals: int, challenge: bool = True
+    n: int,
+    seed: int,
+    intervals: int,
+    coarse_intervals: int,
+    challenge: bool = True,
+    starts: bool = False,
 ) -> str:
     """The command line stored in the bounds file."""
+    if starts:
+        return (
+            f"{PROGRAM} --table1-starts --intervals {intervals} "
+            f"--coarse-intervals {coarse_intervals}"
+        )
     return (
         f"{PROGRAM} --n {n} --seed {seed} --intervals {intervals} "
         f"--coarse-intervals {coarse_intervals}" + ("" if challenge else " --no-challenge")
@@ -106,10 +132,12 @@ def compute_bounds(
     coarse_intervals: int,
     only: list[str] | None = None,
     challenge: bool = True,
+    starts: bool = False,
 ) -> None:
     """Solve every task (or those named in ``only``; the Challenge tasks too unless
-    ``challenge`` is false) and write the bounds file ``out`` (see the module docstring); tasks
-    already in ``out`` on the same tables and settings are kept.
+    ``challenge`` is false; with ``starts`` the Challenge tasks from Table 1's starts instead)
+    and write the bounds file ``out`` (see the module docstring); tasks already in ``out`` on
+    the same tables and settings are kept.
 
     Raises:
         ValueError: ``n`` outside [1, 200], or an unknown name in ``only``.
@@ -118,8 +146,8 @@ def compute_bounds(
         raise ValueError(f"--n must be within [1, 200]; got {n}")
     sha = load_airframe().tables_sha256
     settings = OracleSettings(n_intervals=intervals)
-    command = bounds_command(n, seed, intervals, coarse_intervals, challenge)
-    tasks = task_list(n, seed, challenge)
+    command = bounds_command(n, seed, intervals, coarse_intervals, challenge, starts)
+    tasks = start_task_list() if starts else task_list(n, seed, challenge)
     if only:
         unknown = sorted(set(only) - {t["name"] for t in tasks})
         if unknown:
@@ -141,6 +169,7 @@ def compute_bounds(
         if (
             keep is not None
             and keep.get("env_args") == task["env_args"]
+            and keep.get("perturbation") == task.get("perturbation")
             and name not in (only or [])
         ):
             done.append(keep)
@@ -148,10 +177,13 @@ def compute_bounds(
         if only and name not in only:
             continue
         env_args = [f"{k}={v:g}" for k, v in task["env_args"].items()]
+        perturbation = task.get("perturbation") or {}
+        perturb = [f"{k}={v:g}" for k, v in perturbation.items()]
+        kwargs = dict(task["env_args"]) | ({"perturbation": perturbation} if perturbation else {})
         start = time.perf_counter()
         result, _ = oracle_bound(
-            task["env_id"], dict(task["env_args"]), settings, coarse_intervals,
-            oracle_command(task["env_id"], env_args, [], intervals, coarse_intervals, "0.01"),
+            task["env_id"], kwargs, settings, coarse_intervals,
+            oracle_command(task["env_id"], env_args, perturb, intervals, coarse_intervals, "0.01"),
         )  # fmt: skip
         done.append({**task, "oracle": result})
         sys.stderr.write(

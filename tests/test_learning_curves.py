@@ -28,3 +28,23 @@ def test_runs_of_two_algorithms_on_one_task_are_refused(tmp_path: Path):
     assert run_info(run)["algo"] == "sac"
     with pytest.raises(ValueError, match="report each algorithm on its own"):
         summarise(["ppo-challenge1-s0", str(run)], fly_final=False)
+
+
+def test_each_case_is_set_against_its_own_start_bound(tmp_path: Path):
+    from benchmarks.learning_curves import case_bounds, start_bounds
+    from lucontrol_env.model.airframe import load_airframe
+
+    task = {"env_id": "LuChallenge1-v0", "start": "+200 ft h0",
+            "oracle": {"E_max_ft": 201.5, "max_mach_error": 0.01}}  # fmt: skip
+    doc = {"tables_sha256": load_airframe().tables_sha256, "tasks": [task]}
+    path = tmp_path / "start_bounds.json"
+    path.write_text(json.dumps(doc))
+    starts = start_bounds("LuChallenge1-v0", path)
+    assert starts == {"+200 ft h0": {"E_max_ft": 201.5, "max_mach_error": 0.01}}
+    assert start_bounds("LuChallenge2-v0", path) == {}
+    bounds = case_bounds("LuChallenge1-v0", {"E_max_ft": 79.6}, starts)
+    assert bounds["+200 ft h0"] == 201.5  # the start's own
+    assert bounds["-5 deg theta0"] is None  # not computed: no bound, not the nominal one
+    assert bounds["nominal"] == bounds["aero -30 %"] == bounds["wind (Eq. 32)"] == 79.6
+    path.write_text(json.dumps(doc | {"tables_sha256": "other tables"}))
+    assert start_bounds("LuChallenge1-v0", path) == {}  # bounds of other tables are not used

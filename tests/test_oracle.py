@@ -75,3 +75,37 @@ def test_oracle_bad_input_is_one_line_and_exit_2(args, needle):
     assert out.stdout == ""
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0], out.stderr
+
+
+def test_an_altitude_offset_start_costs_the_oracle_its_offset():
+    """A start 60 ft above the tiny task's reference: no flight can have a smaller largest error
+    than the 60 ft it starts with, and the start's bound is what its replay flies."""
+    from lucontrol_env.trajopt.oracle import OracleSettings
+    from lucontrol_env.trajopt.oracle_replay import run_oracle
+
+    kwargs = dict(TINY) | {"perturbation": {"altitude_ft": 60.0}}
+    r = run_oracle("LuPointToPoint-v0", kwargs, OracleSettings(n_intervals=24), None)
+    assert r["optimiser"]["success"], r["optimiser"]["stages"]
+    assert r["perturbation"] == {"altitude_ft": 60.0}
+    assert r["E_max_ft"] >= 60.0 - 1e-6
+    assert r["optimiser"]["E_max_ft"] >= 60.0 - 1e-6
+    assert r["E_max_ft"] < 120.0  # the climb is flown, not just the offset kept
+
+
+def test_table1_start_bounds_cover_each_challenge_task_from_each_start():
+    from benchmarks.oracle_bounds import bounds_command, start_task_list
+    from lucontrol_env.tasks.suites import SUITES
+
+    tasks = start_task_list()
+    assert len(tasks) == 3 * len(SUITES["table1"]) == 27
+    assert {t["env_id"] for t in tasks} == {f"LuChallenge{k}-v0" for k in (1, 2, 3)}
+    table1 = {c.name: dict(c.perturbation) for c in SUITES["table1"]}
+    for t in tasks:
+        assert t["perturbation"] == table1[t["start"]] and t["env_args"] == {}
+    assert "--table1-starts" in bounds_command(20, 2026, 80, 24, starts=True)
+
+
+def test_table1_starts_refuse_the_shipped_file_and_the_point_to_point_flag():
+    for extra in (["--no-challenge", "--out", "x.json"], ["--update-shipped-bounds"]):
+        p = run_lucontrol("report", "oracle-bounds", "--table1-starts", *extra)
+        assert p.returncode == 2 and "--table1-starts" in p.stderr, p.stderr

@@ -62,6 +62,11 @@ def _climb_thrust(args: argparse.Namespace) -> int:
 def _oracle_bounds(args: argparse.Namespace) -> int:
     if args.out is not None and args.update_shipped_bounds:
         raise ValueError("give --out FILE or --update-shipped-bounds, not both")
+    if args.table1_starts and (args.no_challenge or args.update_shipped_bounds):
+        raise ValueError(
+            "--table1-starts writes the Challenge tasks' start bounds to their own --out FILE; "
+            "it takes neither --no-challenge nor --update-shipped-bounds"
+        )
     if args.report:
         source = args.out if args.out is not None else str(BOUNDS_FILE)
         atomic_write_text(args.report, oracle_bounds.bounds_markdown(load_bounds(source)))
@@ -82,6 +87,7 @@ def _oracle_bounds(args: argparse.Namespace) -> int:
         args.coarse_intervals,
         args.only,
         challenge=not args.no_challenge,
+        starts=args.table1_starts,
     )
     return 0
 
@@ -223,8 +229,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--coarse-intervals", type=int, default=40, help="intervals of the first, coarse solve"
     )
     r.add_argument("--only", nargs="+", default=None, metavar="NAME", help="just these tasks")
-    r.add_argument("--no-challenge", action="store_true",
-                   help="the point-to-point tasks alone (a suite of another --seed)")  # fmt: skip
+    r.add_argument(
+        "--no-challenge",
+        action="store_true",
+        help="the point-to-point tasks alone (a suite of another --seed)",
+    )
+    r.add_argument("--table1-starts", action="store_true",
+                   help="the Challenge tasks from each of Table 1's starts, nothing else")  # fmt: skip
     r.add_argument("--report", default=None, metavar="FILE.md",
                    help="only write a Markdown table of the stored bounds (no solving)")  # fmt: skip
     r.set_defaults(func=_oracle_bounds)
