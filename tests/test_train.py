@@ -125,6 +125,77 @@ def test_peak_altitude_reward_slope_grows_with_the_error_and_never_goes_negative
     assert term[3] == 0.0 and term[4] == 0.0
 
 
+def test_mach_first_reward_prices_speed_and_altitude_at_constant_rates_and_never_goes_negative():
+    from baselines.rl.wrappers import MachFirstReward, hinge_reward
+
+    obs = np.zeros((6, 40), dtype=np.float32)
+    obs[:, 24] = np.array([0.0, 70.0, 200.0, 900.0, 2000.0, 0.0]) / 100.0  # V errors, ft/s
+    obs[5, 28] = 30.0 / 500.0  # 30 ft of altitude error
+    term = hinge_reward(obs, MachFirstReward.HINGES)
+    assert term[0] == pytest.approx(8.0 + 4.4)
+    # 130 ft/s of speed (200 -> 70 ft/s) outweighs the env's whole altitude term (0.6)
+    assert term[1] - term[2] == pytest.approx(130 * 8.0 / 1200.0, rel=1e-4)
+    assert term[1] - term[2] > 0.6
+    assert (term[2] - term[3]) / 700 == pytest.approx((term[1] - term[2]) / 130, rel=1e-4)
+    assert term[4] == pytest.approx(4.4)  # the speed term spent, never below 0
+    # 1 ft/s of speed is worth about 15 ft of altitude: 30 ft cost what 2 ft/s cost
+    assert term[0] - term[5] == pytest.approx(2 * 8.0 / 1200.0, rel=0.02)
+
+
+def test_mach_first_ramp_phases_in_the_altitude_term_and_scales_the_crash_penalty():
+    from baselines.rl.wrappers import (
+        MachFirstRampReward,
+        crash_scale,
+        ramp_fraction,
+        ramped_hinge_reward,
+    )
+
+    n0, n1 = MachFirstRampReward.RAMP_STEPS
+    assert [ramp_fraction(n, (n0, n1)) for n in (0, n0, (n0 + n1) // 2, n1, 10 * n1)] == [
+        0.0, 0.0, 0.5, 1.0, 1.0,
+    ]  # fmt: skip
+    obs = np.zeros((1, 40), dtype=np.float32)
+    obs[0, 28] = 5000.0 / 500.0  # 5,000 ft below or above the reference, on speed
+    hinges = MachFirstRampReward.HINGES
+    assert ramped_hinge_reward(obs, hinges, 0.0)[0] == pytest.approx(8.0)  # the dive is free
+    assert ramped_hinge_reward(obs, hinges, 1.0)[0] == pytest.approx(8.0 + 13.2 * (5 / 6))
+    assert crash_scale(hinges) == pytest.approx(8.0 + 13.2)
+
+
+def test_mach_first_ramp_charges_a_crash_its_scaled_penalty():
+    import gymnasium as gym
+
+    from baselines.rl.wrappers import MachFirstRampReward, ramped_hinge_reward
+
+    env = MachFirstRampReward(
+        gym.make("LuChallenge1-v0", control_dt_s=0.1, ground_altitude_ft=9700.0)
+    )
+    env.reset(seed=0)
+    for _ in range(200):  # full nose-down stabilator, idle: into the raised ground
+        obs, r, terminated, truncated, info = env.step(np.array([1.0, -1.0], dtype=np.float32))
+        extra = r - info["env_reward"] - ramped_hinge_reward(obs, env.HINGES, 0.0)
+        if terminated:
+            break
+        assert extra == pytest.approx(0.0, abs=1e-6)
+    assert terminated and info["crashed"]
+    assert extra == pytest.approx(21.2 * -50.0)
+
+
+def test_batched_ramp_reward_matches_the_per_env_one_through_its_ramp(monkeypatch, tmp_path):
+    from baselines.rl import vec_wrappers, wrappers
+
+    for cls in (wrappers.MachFirstRampReward, vec_wrappers.VecMachFirstRampReward):
+        monkeypatch.setattr(cls, "RAMP_STEPS", (100, 400))  # the ramp inside the 700 steps
+    entry = yaml.safe_load((HYPERPARAMS_DIR / "ppo_challenge.yml").read_text())["LuChallenge1-v0"]
+    entry["env_wrapper"] = [
+        f"baselines.rl.wrappers.{name}"
+        for name in ("IncrementalAction", "MachFirstRampReward", "EpisodeMetricsInfo")
+    ]
+    path = tmp_path / "ramp.yml"
+    path.write_text(yaml.safe_dump({"LuChallenge1-v0": entry}))
+    _assert_batched_stack_matches(str(path), "LuChallenge1-v0")
+
+
 def test_climb_randomisation_keeps_the_aircraft_above_ground():
     from lucontrol_env.tasks.scenarios import parse_randomisation
 
@@ -244,7 +315,7 @@ def test_batched_reward_studies_match_the_per_env_wrappers(tmp_path):
     entry["env_wrapper"] = [
         f"baselines.rl.wrappers.{name}"
         for name in ("IncrementalAction", "NoPitchReward", "WideSpeedReward",
-                     "PeakAltitudeReward", "EpisodeMetricsInfo")
+                     "PeakAltitudeReward", "MachFirstReward", "EpisodeMetricsInfo")
     ]  # fmt: skip
     path = tmp_path / "studies.yml"
     path.write_text(yaml.safe_dump({"LuChallenge1-v0": entry}))

@@ -17,13 +17,19 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs
 from baselines.rl.wrappers import (
     INCREMENT_GAIN,
     AccelerationReward,
+    MachFirstRampReward,
+    MachFirstReward,
     NoPitchReward,
     PeakAltitudeReward,
     TrainingReward,
     TrainingRewardWide,
     WideSpeedReward,
+    crash_scale,
+    hinge_reward,
     incremental_to_env_action,
     peak_altitude_reward,
+    ramp_fraction,
+    ramped_hinge_reward,
     tracking_reward,
 )
 from lucontrol_env.sim.kernel import TERMINAL_PENALTY, W_SMOOTH
@@ -148,6 +154,42 @@ class VecPeakAltitudeReward(VecWideSpeedReward):
         )
 
 
+class VecMachFirstReward(VecWideSpeedReward):
+    """``baselines.rl.wrappers.MachFirstReward`` for a VecEnv."""
+
+    HINGES = MachFirstReward.HINGES
+
+    def shaping(self, observations: np.ndarray) -> np.ndarray:
+        return hinge_reward(observations, self.HINGES)
+
+
+class VecMachFirstRampReward(VecMachFirstReward):
+    """``baselines.rl.wrappers.MachFirstRampReward`` for a VecEnv (every copy steps at once, so
+    the vector env's step count is each copy's)."""
+
+    HINGES = MachFirstRampReward.HINGES
+    RAMP_STEPS = MachFirstRampReward.RAMP_STEPS
+
+    def __init__(self, venv: Any) -> None:
+        super().__init__(venv)
+        self.steps_taken = 0
+
+    def step_wait(self) -> Any:
+        self.steps_taken += 1
+        obs, rewards, dones, infos = super().step_wait()
+        crash = np.zeros(len(rewards))
+        for i in np.flatnonzero(dones):
+            if not infos[i].get("TimeLimit.truncated", False):
+                crash[i] = TERMINAL_PENALTY
+        shaped = np.asarray(rewards, dtype=np.float64) + crash_scale(self.HINGES) * crash
+        return obs, shaped.astype(np.float32), dones, infos
+
+    def shaping(self, observations: np.ndarray) -> np.ndarray:
+        return ramped_hinge_reward(
+            observations, self.HINGES, ramp_fraction(self.steps_taken, self.RAMP_STEPS)
+        )
+
+
 #: Per-env wrapper (class name) -> its batched version (``None``: nothing to do on the vector env,
 #: whose infos carry ``episode_metrics`` already).
 VEC_EQUIVALENTS: dict[str, type[VecEnvWrapper] | None] = {
@@ -158,5 +200,7 @@ VEC_EQUIVALENTS: dict[str, type[VecEnvWrapper] | None] = {
     "AccelerationReward": VecAccelerationReward,
     "PeakAltitudeReward": VecPeakAltitudeReward,
     "NoPitchReward": VecNoPitchReward,
+    "MachFirstReward": VecMachFirstReward,
+    "MachFirstRampReward": VecMachFirstRampReward,
     "EpisodeMetricsInfo": None,
 }

@@ -28,6 +28,12 @@ __all__ = [
     "ManoeuvreReward",
     "PeakAltitudeReward",
     "NoPitchReward",
+    "MachFirstReward",
+    "MachFirstRampReward",
+    "crash_scale",
+    "ramp_fraction",
+    "ramped_hinge_reward",
+    "hinge_reward",
     "peak_altitude_reward",
     "episode_metric_means",
     "incremental_to_env_action",
@@ -183,6 +189,105 @@ class PeakAltitudeReward(WideSpeedReward):
 
     def shaping(self, observation: np.ndarray) -> np.ndarray:
         return peak_altitude_reward(observation, self.WEIGHT, self.SCALE_FT)
+
+
+class MachFirstReward(WideSpeedReward):
+    """The inner reward plus speed and altitude terms of constant slope, for a task whose Mach
+    reference outruns the thrust (Challenge task 3: Mach 0.5 to 1.4 at 30,000 ft with tau_V 20 s,
+    where the oracle holds the Mach error to 0.073 by diving 2,197 ft):
+
+        r = r_in + W_V max(0, 1 - |e_V| / E_V) + W_h max(0, 1 - |e_h| / E_h),
+        W_V = 8, E_V = 1,200 ft/s;  W_h = 4.4, E_h = 10,000 ft.
+
+    The env's altitude term is worth 0.6 per step and is spent by 600 ft of error, while its
+    exponential speed terms pay little for the last 100 ft/s (``AccelerationReward``'s gains 0.07
+    per step from 200 to 70 ft/s of error). Here each ft/s is worth 0.0067 per step over the whole
+    range of the task (an aircraft that never accelerates is 900 ft/s behind), so the env's
+    altitude term is worth 90 ft/s: speed comes first, as in the oracle. The altitude term's
+    constant slope prices a dive: 1 ft/s of speed error is worth ``K = (W_V / E_V) / (W_h / E_h)``
+    = 15 ft of altitude, half the 30 ft a dive trades for 1 ft/s at Mach 1 (``V / g``). Never
+    negative. A reward study, not in a recipe: PPO on it (seed 0) never learnt to accelerate
+    (``docs/guide/challenge_agents.md``).
+    """
+
+    #: (state index, weight, scale in internal units) of each ``w max(0, 1 - |e| / scale)`` term.
+    HINGES: tuple[tuple[int, float, float], ...] = ((IV, 8.0, 1200.0), (IH, 4.4, 10000.0))
+
+    def shaping(self, observation: np.ndarray) -> np.ndarray:
+        return hinge_reward(observation, self.HINGES)
+
+
+class MachFirstRampReward(MachFirstReward):
+    """``MachFirstReward`` with the altitude term reaching the ground and phased in over
+    training, a curriculum, and the crash penalty scaled to the shaped reward:
+
+        r = r_in + W_V max(0, 1 - |e_V| / E_V) + f(n) W_h max(0, 1 - |e_h| / E_h) + c r_crash,
+        W_V = 8, E_V = 1,200 ft/s;  W_h = 13.2, E_h = 30,000 ft;  c = W_V + W_h,
+        f(n) = clip((n - n_0) / (n_1 - n_0), 0, 1),   n_0 = 20,000, n_1 = 35,000,
+
+    with ``n`` the steps this env copy has taken (64 copies: the altitude term grows from 1.28 M
+    to 2.24 M steps of training) and ``r_crash`` the env's -50 on a crash or departure (which
+    ``r_in`` holds once already).
+    - The ramp: priced from the start (``MachFirstReward``), the dive keeps PPO from finding out
+      how to accelerate (full throttle at trim stabilator climbs and loses speed); unpriced, the
+      agent dives as deep as it likes. So it first learns to accelerate with only the env's
+      altitude term, then to give the altitude back.
+    - ``E_h`` = 30,000 ft, the task's height above the ground, so a dive of any depth has a
+      price; ``K`` is ``MachFirstReward``'s 15 ft per ft/s.
+    - ``c``: the env charges a crash 50 steps of its best reward (1 per step); here the best
+      step is worth ``1 + c`` and a crash ``(1 + c) 50``. Without the factor an agent that dives
+      into the ground near the episode's end loses only those last steps.
+    """
+
+    HINGES = ((IV, 8.0, 1200.0), (IH, 13.2, 30000.0))
+    RAMP_STEPS: tuple[int, int] = (20_000, 35_000)
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        self.steps_taken = 0
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        self.steps_taken += 1
+        obs, reward, terminated, truncated, info = super().step(action)
+        crash = float(info.get("reward_terminal", 0.0))
+        return obs, reward + crash_scale(self.HINGES) * crash, terminated, truncated, info
+
+    def shaping(self, observation: np.ndarray) -> np.ndarray:
+        return ramped_hinge_reward(
+            observation, self.HINGES, ramp_fraction(self.steps_taken, self.RAMP_STEPS)
+        )
+
+
+def crash_scale(hinges: tuple[tuple[int, float, float], ...]) -> float:
+    """``MachFirstRampReward``'s factor ``c`` on the env's crash penalty added to the reward: the
+    hinges' weights summed (with the env's own -50 a crash costs ``(1 + c) 50``, as many steps of
+    the best shaped reward, ``1 + c``, as the env's -50 is of its own)."""
+    return float(sum(w for _, w, _ in hinges))
+
+
+def ramp_fraction(steps: int, ramp_steps: tuple[int, int]) -> float:
+    """``clip((steps - n_0) / (n_1 - n_0), 0, 1)`` for ``ramp_steps = (n_0, n_1)``."""
+    n0, n1 = ramp_steps
+    return float(min(1.0, max(0.0, (steps - n0) / (n1 - n0))))
+
+
+def ramped_hinge_reward(
+    observation: np.ndarray, hinges: tuple[tuple[int, float, float], ...], fraction: float
+) -> np.ndarray:
+    """``MachFirstRampReward``'s terms: the first hinge in full, the others times ``fraction``."""
+    return hinge_reward(observation, hinges[:1]) + fraction * hinge_reward(observation, hinges[1:])
+
+
+def hinge_reward(
+    observation: np.ndarray, hinges: tuple[tuple[int, float, float], ...]
+) -> np.ndarray:
+    """``sum_k w_k max(0, 1 - |e_{i_k}| / scale_k)`` over the masked tracking errors of
+    observation(s) (40,) or (N, 40) (``MachFirstReward``'s terms)."""
+    e = np.abs(decode_observation(observation).error)
+    total = np.zeros(e.shape[:-1])
+    for i, w, scale in hinges:
+        total = total + w * np.maximum(0.0, 1.0 - e[..., i] / scale)
+    return total
 
 
 def peak_altitude_reward(
