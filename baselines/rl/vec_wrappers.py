@@ -43,6 +43,16 @@ def _array(obs: VecEnvObs) -> np.ndarray:
     return np.asarray(obs)
 
 
+def terminal_penalties(dones: np.ndarray, infos: list[dict[str, Any]]) -> np.ndarray:
+    """The env's terminal term per environment: ``TERMINAL_PENALTY`` where an episode ended by a
+    crash or departure (a termination that is not a time limit), 0 elsewhere."""
+    out = np.zeros(len(dones))
+    for i in np.flatnonzero(dones):
+        if not infos[i].get("TimeLimit.truncated", False):
+            out[i] = TERMINAL_PENALTY
+    return out
+
+
 class VecIncrementalAction(VecEnvWrapper):
     """``baselines.rl.wrappers.IncrementalAction`` for a VecEnv: the agent's actions change
     the previous env actions read from the last observations (of the new episode after a reset)."""
@@ -88,11 +98,9 @@ class VecTrainingReward(VecEnvWrapper):
     def step_wait(self) -> Any:
         obs, rewards, dones, infos = self.venv.step_wait()
         after = np.array(obs, dtype=np.float32, copy=True)
-        terminal = np.zeros(len(obs))
         for i in np.flatnonzero(dones):
             after[i] = infos[i]["terminal_observation"]
-            if not infos[i].get("TimeLimit.truncated", False):
-                terminal[i] = TERMINAL_PENALTY
+        terminal = terminal_penalties(dones, infos)
         before = self._obs if self._obs is not None else after
         d = after[:, _PREV] - before[:, _PREV]
         smooth = -W_SMOOTH * 0.5 * (d * d).sum(axis=1)
@@ -177,10 +185,7 @@ class VecMachFirstRampReward(VecMachFirstReward):
     def step_wait(self) -> Any:
         self.steps_taken += 1
         obs, rewards, dones, infos = super().step_wait()
-        crash = np.zeros(len(rewards))
-        for i in np.flatnonzero(dones):
-            if not infos[i].get("TimeLimit.truncated", False):
-                crash[i] = TERMINAL_PENALTY
+        crash = terminal_penalties(dones, infos)
         shaped = np.asarray(rewards, dtype=np.float64) + crash_scale(self.HINGES) * crash
         return obs, shaped.astype(np.float32), dones, infos
 
