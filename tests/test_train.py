@@ -162,6 +162,35 @@ def test_mach_first_ramp_phases_in_the_altitude_term_and_scales_the_crash_penalt
     assert crash_scale(hinges) == pytest.approx(8.0 + 13.2)
 
 
+def test_max_error_reward_charges_an_episode_its_largest_errors_once():
+    import gymnasium as gym
+
+    from baselines.rl.wrappers import MaxErrorReward, max_error_increment
+
+    w_h, w_v = MaxErrorReward.WEIGHTS
+    tol = MaxErrorReward.SPEED_TOLERANCE_FPS
+    # the increments of the running maxima, never for an error below them
+    pen, peak = max_error_increment(np.array([50.0, 0.0]), np.array([80.0, 5.0]), (w_h, w_v))
+    assert pen == pytest.approx(30 * w_h + 5 * w_v) and list(peak) == [80.0, 5.0]
+    pen, peak = max_error_increment(peak, np.array([10.0, 1.0]), (w_h, w_v))
+    assert pen == 0.0 and list(peak) == [80.0, 5.0]
+    # over an episode flown at trim (task 1's 200 ft step never closed, speed held), the penalty
+    # sums to W_h E_max; a second episode starts its maxima again
+    env = MaxErrorReward(gym.make("LuChallenge1-v0", control_dt_s=0.1))
+    for seed in (0, 1):
+        env.reset(seed=seed)
+        shaped, worst_v = 0.0, 0.0
+        while True:
+            obs, r, terminated, truncated, info = env.step(np.zeros(2, dtype=np.float32))
+            shaped += r - info["env_reward"]
+            worst_v = max(worst_v, abs(float(obs[24]) * 100.0))
+            if terminated or truncated:
+                break
+        e_max = info["episode_metrics"]["E_max_ft"]
+        assert e_max > 150.0
+        assert -shaped == pytest.approx(w_h * e_max + w_v * max(0.0, worst_v - tol), rel=1e-4)
+
+
 def test_mach_first_ramp_charges_a_crash_its_scaled_penalty():
     import gymnasium as gym
 
@@ -315,7 +344,8 @@ def test_batched_reward_studies_match_the_per_env_wrappers(tmp_path):
     entry["env_wrapper"] = [
         f"baselines.rl.wrappers.{name}"
         for name in ("IncrementalAction", "NoPitchReward", "WideSpeedReward",
-                     "PeakAltitudeReward", "MachFirstReward", "EpisodeMetricsInfo")
+                     "PeakAltitudeReward", "MachFirstReward", "MaxErrorReward",
+                     "EpisodeMetricsInfo")
     ]  # fmt: skip
     path = tmp_path / "studies.yml"
     path.write_text(yaml.safe_dump({"LuChallenge1-v0": entry}))

@@ -19,6 +19,7 @@ from baselines.rl.wrappers import (
     AccelerationReward,
     MachFirstRampReward,
     MachFirstReward,
+    MaxErrorReward,
     NoPitchReward,
     PeakAltitudeReward,
     TrainingReward,
@@ -27,7 +28,9 @@ from baselines.rl.wrappers import (
     crash_scale,
     hinge_reward,
     incremental_to_env_action,
+    max_error_increment,
     peak_altitude_reward,
+    peak_errors,
     ramp_fraction,
     ramped_hinge_reward,
     tracking_reward,
@@ -195,6 +198,39 @@ class VecMachFirstRampReward(VecMachFirstReward):
         )
 
 
+class VecMaxErrorReward(VecWideSpeedReward):
+    """``baselines.rl.wrappers.MaxErrorReward`` for a VecEnv: each copy's running maxima, scored
+    on its terminal observation at an episode's end and started again from its reset one."""
+
+    WEIGHTS = MaxErrorReward.WEIGHTS
+    SPEED_TOLERANCE_FPS = MaxErrorReward.SPEED_TOLERANCE_FPS
+
+    def __init__(self, venv: Any) -> None:
+        super().__init__(venv)
+        self._peak: np.ndarray | None = None
+
+    def reset(self) -> np.ndarray:
+        obs = super().reset()
+        self._peak = peak_errors(obs, self.SPEED_TOLERANCE_FPS)
+        return obs
+
+    def step_wait(self) -> Any:
+        obs, rewards, dones, infos = super().step_wait()
+        assert self._peak is not None
+        done = np.flatnonzero(dones)
+        if done.size:
+            self._peak[done] = peak_errors(_array(obs)[done], self.SPEED_TOLERANCE_FPS)
+        return obs, rewards, dones, infos
+
+    def shaping(self, observations: np.ndarray) -> np.ndarray:
+        if self._peak is None:
+            raise RuntimeError("VecMaxErrorReward: step_wait() before reset()")
+        penalty, self._peak = max_error_increment(
+            self._peak, peak_errors(observations, self.SPEED_TOLERANCE_FPS), self.WEIGHTS
+        )
+        return -penalty
+
+
 #: Per-env wrapper (class name) -> its batched version (``None``: nothing to do on the vector env,
 #: whose infos carry ``episode_metrics`` already).
 VEC_EQUIVALENTS: dict[str, type[VecEnvWrapper] | None] = {
@@ -207,5 +243,6 @@ VEC_EQUIVALENTS: dict[str, type[VecEnvWrapper] | None] = {
     "NoPitchReward": VecNoPitchReward,
     "MachFirstReward": VecMachFirstReward,
     "MachFirstRampReward": VecMachFirstRampReward,
+    "MaxErrorReward": VecMaxErrorReward,
     "EpisodeMetricsInfo": None,
 }

@@ -30,7 +30,10 @@ __all__ = [
     "NoPitchReward",
     "MachFirstReward",
     "MachFirstRampReward",
+    "MaxErrorReward",
     "crash_scale",
+    "max_error_increment",
+    "peak_errors",
     "ramp_fraction",
     "ramped_hinge_reward",
     "hinge_reward",
@@ -256,6 +259,64 @@ class MachFirstRampReward(MachFirstReward):
         return ramped_hinge_reward(
             observation, self.HINGES, ramp_fraction(self.steps_taken, self.RAMP_STEPS)
         )
+
+
+class MaxErrorReward(WideSpeedReward):
+    """The inner reward minus each step's growth of the episode's largest altitude and speed
+    errors, for tasks judged by their largest error (E_max, and the Mach limit first):
+
+        r_t = r_in - W_h (P_h,t - P_h,t-1) - W_V (P_V,t - P_V,t-1),
+        P_h,t = max(P_h,t-1, |e_h,t|),   P_V,t = max(P_V,t-1, max(0, |e_V,t| - V_tol)),
+
+    with ``P`` started at the reset observation's errors, W_h = 0.5 per ft, W_V = 2 per ft/s and
+    V_tol = 10 ft/s (Mach 0.010 at 40,000 ft, half the Challenge's 0.02). The increments sum over
+    an episode to ``W_h (E_max - |e_h,0|) + W_V (max(0, max |e_V| - V_tol) - ...)``: the return
+    charges the largest error itself, undiscounted where it is made early, which no per-step
+    function of the error does (the env's altitude term pays least per foot where the error is
+    largest). W_h makes 40 ft of E_max (a task-2 agent's 127 ft against the 1.5 x target of
+    92 ft) worth 20 steps of the env's best reward; W_V makes giving up 0.4 Mach to climb on
+    kinetic energy (``PeakAltitudeReward``'s agent) cost about 800. The penalty is never more than
+    the growth of the errors, so holding a large error costs nothing more once it is paid: a crash
+    still costs the steps it forfeits. ``info["env_reward"]`` keeps the env's reward. A reward
+    study, not in a recipe: on task 2 (after ``WideSpeedReward``, seeds 0 and 1) PPO on it did
+    worse than without it (``docs/guide/challenge_agents.md``).
+    """
+
+    WEIGHTS: tuple[float, float] = (0.5, 2.0)
+    SPEED_TOLERANCE_FPS: float = 10.0
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        self._peak: np.ndarray | None = None
+
+    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
+        obs, info = self.env.reset(**kwargs)
+        self._peak = peak_errors(obs, self.SPEED_TOLERANCE_FPS)
+        return obs, info
+
+    def shaping(self, observation: np.ndarray) -> np.ndarray:
+        if self._peak is None:
+            raise RuntimeError("MaxErrorReward: step() before reset()")
+        penalty, self._peak = max_error_increment(
+            self._peak, peak_errors(observation, self.SPEED_TOLERANCE_FPS), self.WEIGHTS
+        )
+        return -penalty
+
+
+def peak_errors(observation: np.ndarray, speed_tolerance_fps: float) -> np.ndarray:
+    """``(|e_h|, max(0, |e_V| - speed_tolerance_fps))`` (ft, ft/s) of observation(s) (40,) or
+    (N, 40), shape (2,) or (N, 2): the errors ``MaxErrorReward`` keeps the running maxima of."""
+    e = np.abs(decode_observation(observation).error)
+    return np.stack((e[..., IH], np.maximum(0.0, e[..., IV] - speed_tolerance_fps)), axis=-1)
+
+
+def max_error_increment(
+    peak: np.ndarray, errors: np.ndarray, weights: tuple[float, float]
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(sum_j w_j max(0, e_j - P_j), max(P, e))`` for running maxima ``peak`` and new errors
+    ``errors`` ((2,) or (N, 2)): ``MaxErrorReward``'s penalty for a step and the maxima after it."""
+    new_peak = np.maximum(peak, errors)
+    return (new_peak - peak) @ np.asarray(weights, dtype=np.float64), new_peak
 
 
 def crash_scale(hinges: tuple[tuple[int, float, float], ...]) -> float:
