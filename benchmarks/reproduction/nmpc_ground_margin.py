@@ -32,9 +32,11 @@ from benchmarks.leaderboard.seed_stats import penalised_e_bar
 from lucontrol_env.io import atomic_write_text
 
 #: The settings compared, as ``StateLimits`` fields of the ground row: the shipped one (1.5 g
-#: pull-up), the earlier 2 s of sink, and 0.5 s of sink.
+#: pull-up), a 2 g and a 3 g pull-up, the earlier 2 s of sink, and 0.5 s of sink.
 MARGINS: tuple[dict[str, Any], ...] = (
     {},
+    {"pull_up_g": 2.0},
+    {"pull_up_g": 3.0},
     {"sink_time_s": 2.0, "pull_up_g": None},
     {"sink_time_s": 0.5, "pull_up_g": None},
 )
