@@ -5,6 +5,7 @@ round-trips, and a reference object with wrong shapes, values or times is refuse
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import shutil
@@ -37,16 +38,15 @@ def table_copy(tmp_path):
     return tables, manifest
 
 
-def _rewrite_tables(tables: Path, manifest: Path, edit) -> None:
-    """Edit the arrays, save them, and record the new hash (a consistent but wrong table set)."""
-    import hashlib
-
-    with np.load(tables) as data:
+def _rewrite_npz(npz: Path, manifest: Path, edit) -> None:
+    """Edit the arrays of a table or reference file, save them, and record the new hash in its
+    manifest (a consistent but wrong file)."""
+    with np.load(npz) as data:
         arrays = {k: data[k] for k in data.files}
     edit(arrays)
     buf = io.BytesIO()
     np.savez(buf, **arrays)
-    tables.write_bytes(buf.getvalue())
+    npz.write_bytes(buf.getvalue())
     m = json.loads(manifest.read_text())
     m["npz_sha256"] = hashlib.sha256(buf.getvalue()).hexdigest()
     manifest.write_text(json.dumps(m))
@@ -108,19 +108,19 @@ TABLE_FAULTS = {
         r"throttle_min_deg \(200\) must be below throttle_max_deg",
     ),
     "key missing": (
-        lambda t, m: _rewrite_tables(t, m, lambda a: a.pop("cm")),
+        lambda t, m: _rewrite_npz(t, m, lambda a: a.pop("cm")),
         r"lack the keys \['cm'\]",
     ),
     "table misshapen": (
-        lambda t, m: _rewrite_tables(t, m, lambda a: a.update(cl=a["cl"][:-1])),
+        lambda t, m: _rewrite_npz(t, m, lambda a: a.update(cl=a["cl"][:-1])),
         r"'cl' has shape .* need",
     ),
     "grid descending": (
-        lambda t, m: _rewrite_tables(t, m, lambda a: a.update(mach=a["mach"][::-1].copy())),
+        lambda t, m: _rewrite_npz(t, m, lambda a: a.update(mach=a["mach"][::-1].copy())),
         r"grid 'mach' must be 1-D, finite and strictly ascending",
     ),
     "NaN in a table": (
-        lambda t, m: _rewrite_tables(t, m, lambda a: a["cd"].__setitem__((0, 0, 0), np.nan)),
+        lambda t, m: _rewrite_npz(t, m, lambda a: a["cd"].__setitem__((0, 0, 0), np.nan)),
         r"'cd' holds NaN or infinity",
     ),
 }
@@ -143,8 +143,6 @@ def test_table_paths_that_are_directories(table_copy, tmp_path):
 
 
 def test_table_file_that_is_not_an_npz_but_matches_its_hash(table_copy):
-    import hashlib
-
     tables, manifest = table_copy
     tables.write_bytes(b"this is not an npz archive")
     _edit_manifest(
@@ -168,20 +166,6 @@ def small_reference():
 @pytest.fixture()
 def reference_files(tmp_path, small_reference):
     return save_climb_reference(small_reference, tmp_path / "climb.npz")
-
-
-def _rewrite_reference(npz: Path, manifest: Path, edit) -> None:
-    import hashlib
-
-    with np.load(npz) as data:
-        arrays = {k: data[k] for k in data.files}
-    edit(arrays)
-    buf = io.BytesIO()
-    np.savez(buf, **arrays)
-    npz.write_bytes(buf.getvalue())
-    _edit_manifest(
-        manifest, lambda d: d.update(npz_sha256=hashlib.sha256(buf.getvalue()).hexdigest())
-    )
 
 
 def test_reference_round_trip(reference_files, small_reference):
@@ -223,29 +207,29 @@ REFERENCE_FAULTS = {
         r"built on other airframe tables",
     ),
     "array missing": (
-        lambda n, m: _rewrite_reference(n, m, lambda a: a.pop("control")),
+        lambda n, m: _rewrite_npz(n, m, lambda a: a.pop("control")),
         r"lacks the arrays \['control'\]",
     ),
     "state misshapen": (
-        lambda n, m: _rewrite_reference(n, m, lambda a: a.update(state=a["state"][:, :5])),
+        lambda n, m: _rewrite_npz(n, m, lambda a: a.update(state=a["state"][:, :5])),
         r"'state' has shape",
     ),
     "controls short": (
-        lambda n, m: _rewrite_reference(n, m, lambda a: a.update(control=a["control"][:-3])),
+        lambda n, m: _rewrite_npz(n, m, lambda a: a.update(control=a["control"][:-3])),
         r"'control' has shape",
     ),
     "one sample": (
-        lambda n, m: _rewrite_reference(
+        lambda n, m: _rewrite_npz(
             n, m, lambda a: a.update({k: a[k][:1] for k in a if k != "dt_s"})
         ),
         r"K >= 2",
     ),
     "NaN": (
-        lambda n, m: _rewrite_reference(n, m, lambda a: a["state_dot"].__setitem__((3, 1), np.nan)),
+        lambda n, m: _rewrite_npz(n, m, lambda a: a["state_dot"].__setitem__((3, 1), np.nan)),
         r"'state_dot' holds NaN",
     ),
     "zero dt": (
-        lambda n, m: _rewrite_reference(n, m, lambda a: a.update(dt_s=np.array(0.0))),
+        lambda n, m: _rewrite_npz(n, m, lambda a: a.update(dt_s=np.array(0.0))),
         r"dt_s must be positive",
     ),
 }

@@ -12,7 +12,7 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import lucontrol_env
@@ -24,20 +24,10 @@ from lucontrol_env.model.airframe import (
 )
 from lucontrol_env.model.interp import interp1, locate
 from lucontrol_env.model.wind import make_wind
-from lucontrol_env.sim.kernel import STATUS_REASONS
 from lucontrol_env.tasks.climb_data import CLIMB_FILE
 
 ENV_IDS = [e for e in lucontrol_env.ENV_IDS if e != "LuClimb-v0" or CLIMB_FILE.exists()]
-AIRFRAME = load_airframe()
-M = AIRFRAME.arrays
-DEG = math.pi / 180.0
-REASONS = {r for r in STATUS_REASONS.values() if r} | {"end of reference"}
-
-FAST = settings(
-    max_examples=25,
-    deadline=None,
-    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
-)
+M = load_airframe().arrays
 QUICK = settings(max_examples=100, deadline=None)
 
 
