@@ -339,6 +339,24 @@ def test_batched_wrappers_match_the_per_env_wrappers(conf, env_id):
     _assert_batched_stack_matches(str(HYPERPARAMS_DIR / conf), env_id)
 
 
+@pytest.mark.parametrize("path", sorted(HYPERPARAMS_DIR.glob("*.yml")), ids=lambda p: p.name)
+def test_every_hyperparameter_file_makes_its_envs_and_wrappers(path):
+    """Each entry of each shipped Zoo file builds its env (its randomisation drawn at a reset)
+    and names wrappers that import."""
+    import gymnasium as gym
+
+    from baselines.rl.train import resolve_object
+
+    for env_id in yaml.safe_load(path.read_text()):
+        entry = split_entry(read_entry(path, env_id))
+        env = gym.make(env_id, **entry.env_kwargs)
+        obs, _ = env.reset(seed=0)
+        assert np.all(np.isfinite(obs))
+        for name in entry.env_wrappers:
+            env = resolve_object(name)(env)
+        env.close()
+
+
 def test_batched_reward_studies_match_the_per_env_wrappers(tmp_path):
     entry = yaml.safe_load((HYPERPARAMS_DIR / "ppo_challenge.yml").read_text())["LuChallenge1-v0"]
     entry["env_wrapper"] = [
