@@ -270,7 +270,8 @@ class MaxErrorReward(WideSpeedReward):
 
     with ``P`` started at the reset observation's errors, W_h = 0.5 per ft, W_V = 2 per ft/s and
     V_tol = 10 ft/s (Mach 0.010 at 40,000 ft, half the Challenge's 0.02). The increments sum over
-    an episode to ``W_h (E_max - |e_h,0|) + W_V (max(0, max |e_V| - V_tol) - ...)``: the return
+    an episode of T steps to ``W_h (P_h,T - P_h,0) + W_V (P_V,T - P_V,0)``, with ``P_h,T`` its
+    E_max when the start's error is the smaller: the return
     charges the largest error itself, undiscounted where it is made early, which no per-step
     function of the error does (the env's altitude term pays least per foot where the error is
     largest). W_h makes 40 ft of E_max (a task-2 agent's 127 ft against the 1.5 x target of
