@@ -33,7 +33,7 @@ trust region ``|dv| <= trust_radius`` and the constraint rows, violated ones sof
 L1 penalty), solved by DAQP through ``qpsolvers``, with a small Levenberg-Marquardt damping. If the
 QP solver fails, the step is the bounded least squares without state constraints
 (``scipy.optimize.lsq_linear``). ``sqp_iterations`` such Gauss-Newton steps are taken per control
-step (default 1). The trust region (0.3 of the control half-range per step, i.e. 6 deg of
+step (default 1). The trust region (0.5 of the control half-range per step, i.e. 10 deg of
 stabilator) keeps the one Gauss-Newton step inside the region where its linearisation holds:
 without it, far from the reference, successive plans jump between the limits and the flight goes
 into a pitch limit cycle. The compute time of each step is kept in ``policy.step_times_s`` and
@@ -59,7 +59,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import lsq_linear
 
-from baselines.nmpc_constraints import StateLimits, constraint_rows
+from baselines.nmpc_constraints import StateLimits, constraint_rows, lift_ratio, nominal_load_factor
 from baselines.nmpc_disturbance import DriftEstimator
 from baselines.nmpc_qp import DEFAULT_PENALTY, DEFAULT_SOLVER, solve_penalised_qp
 from baselines.policy import BasePolicy
@@ -124,7 +124,7 @@ class NMPCPolicy(BasePolicy):
         penalty: tuple[float, float] = DEFAULT_PENALTY,
         qp_solver: str = DEFAULT_SOLVER,
         disturbance_gain: float = 0.3,
-        trust_radius: float = 0.3,
+        trust_radius: float = 0.5,
         reference: Reference | None = None,
         airframe: Airframe | None = None,
     ) -> None:
@@ -165,6 +165,7 @@ class NMPCPolicy(BasePolicy):
         # Controls per unit of action (the slope of the action map): the solver's scaled controls.
         self._scale = 0.5 * (self._hi - self._lo)
         self._plans: dict[int, tuple[float, np.ndarray]] = {}
+        self._lift_ratio: dict[int, float] = {}
         self.step_times_s: list[float] = []
         self.last_extras: dict[str, np.ndarray] = {}
         self._seen: tuple[float, float, int] = (np.nan, np.nan, 0)
@@ -201,7 +202,8 @@ class NMPCPolicy(BasePolicy):
         return plan[np.minimum(idx, n - 1)].copy()
 
     def solve(self, x0: np.ndarray, u_now: np.ndarray, target: np.ndarray, plan: np.ndarray,
-              mask: np.ndarray, drift: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
+              mask: np.ndarray, drift: np.ndarray | None = None,
+              lift_ratio: float = 1.0) -> np.ndarray:  # fmt: skip
         """The optimal control plan ``(N, 2)`` from state ``x0`` (see the module docstring).
 
         Args:
@@ -212,6 +214,7 @@ class NMPCPolicy(BasePolicy):
             mask: Which of ``(h, V, theta)`` the task defines (3,) 0/1.
             drift: Estimated disturbance on the state derivative (6,), held over the horizon;
                 ``None`` for none.
+            lift_ratio: Estimated lift ratio ``k_L`` for a ground margin that scales with it.
         """
         n = self.horizon_s.size
         states = np.empty((n + 1, 6))
@@ -258,9 +261,8 @@ class NMPCPolicy(BasePolicy):
             hi_v = np.maximum(hi_v, lo_v + 1e-12)
             step = None
             if self.limits is not None and self._bounds is not None:
-                rows = constraint_rows(
-                    self._m, states, u, g, self._scale, self._bounds, self.limits.ground_margin()
-                )
+                margin = self.limits.ground_margin(lift_ratio)
+                rows = constraint_rows(self._m, states, u, g, self._scale, self._bounds, margin)
                 if first:
                     self._seen = (*self._seen[:2], int(np.count_nonzero(rows[1] < 0.0)))
                 step = solve_penalised_qp(jac, res, lo_v, hi_v, rows[0], rows[1], self.penalty,
@@ -282,6 +284,7 @@ class NMPCPolicy(BasePolicy):
             t0 = time.perf_counter()
             if episode_start[i]:
                 self._plans.pop(i, None)
+                self._lift_ratio.pop(i, None)
                 self.drift.forget(i)
             row = _Row(rows, i)
             t_s = float(rows.time_s[i])
@@ -291,7 +294,10 @@ class NMPCPolicy(BasePolicy):
             target = self._preview(row, t_s)
             mask = rows.mask[i][list(_TRACKED)]
             drift = self.drift.update(i, t_s, x0, u_now)
-            plan = self.solve(x0, u_now, target, self._shifted_plan(i, t_s, u_now), mask, drift)
+            k_l = self._update_lift_ratio(i, x0, u_now, drift)
+            plan = self.solve(
+                x0, u_now, target, self._shifted_plan(i, t_s, u_now), mask, drift, k_l
+            )
             self._plans[i] = (t_s, plan)
             action[i] = np.clip(self.action_map.to_action(plan[0]), -1.0, 1.0)
             times[i] = time.perf_counter() - t0
@@ -304,6 +310,16 @@ class NMPCPolicy(BasePolicy):
             "softened_rows": seen[:, 2],
         }
         return action
+
+    def _update_lift_ratio(self, row: int, x0: np.ndarray, u_now: np.ndarray,
+                           drift: np.ndarray) -> float:  # fmt: skip
+        """The row's lift-ratio estimate after this observation (held where it cannot be told)."""
+        if self.limits is None or not self.limits.pull_up_scales_with_lift:
+            return 1.0
+        seen = lift_ratio(nominal_load_factor(self._m, x0, u_now), drift[IALPHA], x0[IV])
+        if seen is not None:
+            self._lift_ratio[row] = seen
+        return self._lift_ratio.get(row, 1.0)
 
     def __repr__(self) -> str:
         return (

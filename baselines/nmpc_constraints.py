@@ -15,7 +15,9 @@ rate ``s = max(0, -h_dot)``, keeps ``tau`` seconds of sink and the height a pull
 vertical deceleration ``a`` (``pull_up_g`` g) loses before the sink is stopped above the floor. The
 first term alone makes the floor approached no faster than ``exp(-t / tau)``; the second lets a slow
 descent settle onto a low reference at full speed and still pulls a fast dive out before the ground is
-inside the horizon. ``n`` is the nominal model's (no aerodynamic scale). Each quantity ``c(x, u)`` is linearised by
+inside the horizon. With ``pull_up_scales_with_lift`` the pull-up is ``a k_L``, ``k_L`` the lift ratio
+that the disturbance estimate shows (``lift_ratio``): a flight seen to make 72 % of the nominal
+lift counts on 72 % of the pull-up. ``n`` is the nominal model's (no aerodynamic scale). Each quantity ``c(x, u)`` is linearised by
 central differences, ``c(x + dx, u + du) ~ c + (dc/dx) dx + (dc/du) du``; with the condensed
 sensitivities ``dx_{k+1} = G_k dv`` and ``du_k = S dv_k`` of the scaled control increments ``dv``
 the row reads ``(dc/dx G_k + dc/du S E_k) dv <= limit - c``. Every row is divided by its
@@ -23,8 +25,9 @@ quantity's scale (``CONSTRAINT_SCALES``), so that a row's slack in the QP (``bas
 the rows already violated at the linearisation point get one each, an exact L1 penalty) is in
 units of that scale.
 
-Default limits (``StateLimits``): 25 ft above the ground with the pull-up term alone, ``a = 1.5 g``
-(``tau = 0``; ``lucontrol report nmpc-ground-margin`` compares the settings); alpha in [-20, 30] deg (the tables span
+Default limits (``StateLimits``): 25 ft above the ground with the pull-up term alone, ``a = 2 g``
+scaled by the lift ratio (``tau = 0``; ``lucontrol report nmpc-ground-margin`` compares the
+settings); alpha in [-20, 30] deg (the tables span
 [-30, 90] deg and a flight below -30 deg has departed); Mach at most 2.4 (the tables end at 2.5);
 n in [-3, 7.33] (the climb oracle's bounds); |q| at most 40 deg/s; |theta| at most 80 deg (a
 flight beyond 180 deg has departed; short of energy, a tracking law would otherwise zoom over the
@@ -62,6 +65,10 @@ KINDS = (
 )
 #: Row scales per quantity (a violation of one scale costs one unit of slack).
 CONSTRAINT_SCALES = np.array([25.0, 2.0 * _DEG, 0.02, 0.5, 5.0 * _DEG, 5.0 * _DEG])
+#: The range a lift-ratio estimate is clipped to (``lift_ratio``).
+LIFT_RATIO_RANGE = (0.5, 1.0)
+#: Smallest ``|n|`` of the nominal model at which the lift ratio is estimated (below, it is held).
+LIFT_RATIO_MIN_LOAD_FACTOR = 0.3
 #: Central-difference steps: state (V ft/s, alpha, theta, q rad, h ft, d ft), control (rad, deg).
 _EPS_X = np.array([1e-2, 1e-5, 1e-5, 1e-5, 1e-2, 1.0])
 _EPS_U = np.array([1e-5, 1e-3])
@@ -76,6 +83,9 @@ class StateLimits:
         ground_clearance_ft: Height above the ground the prediction stays at.
         sink_time_s: ``tau``: seconds of the present sink rate kept above the floor.
         pull_up_g: ``a / g`` of the margin's pull-up term; ``None``: no such term.
+        pull_up_scales_with_lift: Scale ``a`` by the lift ratio ``k_L`` the flight is seen to
+            produce (``lift_ratio``), so that a flight with less lift than the nominal model's
+            counts on a gentler pull-up.
         alpha_range_deg: ``(alpha_lo, alpha_hi)``.
         mach_max: Upper Mach limit.
         load_factor_range: ``(n_lo, n_hi)``.
@@ -86,7 +96,8 @@ class StateLimits:
     ground_altitude_ft: float | None = -35.0
     ground_clearance_ft: float = 25.0
     sink_time_s: float = 0.0
-    pull_up_g: float | None = 1.5
+    pull_up_g: float | None = 2.0
+    pull_up_scales_with_lift: bool = True
     alpha_range_deg: tuple[float, float] = (-20.0, 30.0)
     mach_max: float = 2.4
     load_factor_range: tuple[float, float] = (-3.0, 7.33)
@@ -110,10 +121,17 @@ class StateLimits:
         if bad:
             raise ValueError(f"invalid StateLimits: {'; '.join(bad)}; got {self!r}")
 
-    def ground_margin(self) -> tuple[float, float]:
-        """``(tau_s, 1 / (2 a))`` of the ground margin ``m = tau s + s^2 / (2 a)`` (s in ft/s)."""
-        inverse = 0.0 if self.pull_up_g is None else 1.0 / (2.0 * self.pull_up_g * G_FPS2)
-        return self.sink_time_s, inverse
+    def ground_margin(self, lift_ratio: float = 1.0) -> tuple[float, float]:
+        """``(tau_s, 1 / (2 a))`` of the ground margin ``m = tau s + s^2 / (2 a)`` (s in ft/s),
+        ``a = pull_up_g g``, times ``lift_ratio`` if ``pull_up_scales_with_lift``."""
+        if self.pull_up_g is None:
+            return self.sink_time_s, 0.0
+        a_fps2 = self.pull_up_g * G_FPS2
+        if self.pull_up_scales_with_lift:
+            if not (LIFT_RATIO_RANGE[0] <= lift_ratio <= LIFT_RATIO_RANGE[1]):
+                raise ValueError(f"lift_ratio must be in {LIFT_RATIO_RANGE}; got {lift_ratio!r}")
+            a_fps2 *= lift_ratio
+        return self.sink_time_s, 1.0 / (2.0 * a_fps2)
 
     def bounds(self) -> np.ndarray:
         """``(len(KINDS),)`` limits in internal units, ``-inf``/``inf`` where a row is off."""
@@ -128,18 +146,40 @@ class StateLimits:
         ])  # fmt: skip
 
 
+@njit(cache=True)
+def nominal_load_factor(m: ModelArrays, x: np.ndarray, u: np.ndarray) -> float:
+    """``n = qbar S CL(alpha, M, delta_H) / (m g)`` of the nominal model at ``(x, u)``."""
+    v, h = x[IV], x[IH]
+    cl, _, _ = aero_coefficients(m, x[IALPHA], v / speed_of_sound_fps(h), u[0])
+    return 0.5 * density_slug_ft3(h) * v * v * m.wing_area_ft2 * cl / (m.mass_slug * G_FPS2)
+
+
+def lift_ratio(load_factor: float, drift_alpha_rad_s: float, v_fps: float) -> float | None:
+    """The lift ratio ``k_L`` (true lift over the nominal model's) that the alpha row's drift shows.
+
+    With ``alpha_dot = q - (k_L L + T sin(alpha) - m g cos(gamma)) / (m V)``, a prediction on the
+    nominal model (``k_L = 1``) misses ``alpha_dot`` by ``w_alpha = (1 - k_L) L / (m V)
+    = (1 - k_L) n g / V``, so ``k_L = 1 - w_alpha V / (n g)``, clipped to ``LIFT_RATIO_RANGE``
+    (in a push-over, ``n < 0``, as in a pull-up). Returns ``None`` where
+    ``|n| < LIFT_RATIO_MIN_LOAD_FACTOR`` (too little lift to tell).
+    """
+    if not (
+        abs(load_factor) >= LIFT_RATIO_MIN_LOAD_FACTOR and np.isfinite(drift_alpha_rad_s * v_fps)
+    ):
+        return None
+    k_l = 1.0 - drift_alpha_rad_s * v_fps / (load_factor * G_FPS2)
+    return float(np.clip(k_l, *LIFT_RATIO_RANGE))
+
+
 @njit(cache=True, inline="always")
 def _quantities(m: ModelArrays, x: np.ndarray, u: np.ndarray, tau_s: float, inv_2a: float,
                 out: np.ndarray) -> None:  # fmt: skip
     v, h = x[IV], x[IH]
-    mach = v / speed_of_sound_fps(h)
-    cl, _, _ = aero_coefficients(m, x[IALPHA], mach, u[0])
-    qbar_s = 0.5 * density_slug_ft3(h) * v * v * m.wing_area_ft2
     sink = max(0.0, -v * np.sin(x[ITHETA] - x[IALPHA]))
     out[C_H] = h - sink * (tau_s + inv_2a * sink)
     out[C_ALPHA] = x[IALPHA]
-    out[C_MACH] = mach
-    out[C_N] = qbar_s * cl / (m.mass_slug * G_FPS2)
+    out[C_MACH] = v / speed_of_sound_fps(h)
+    out[C_N] = nominal_load_factor(m, x, u)
     out[C_Q] = x[IQ]
     out[C_THETA] = x[ITHETA]
 

@@ -141,6 +141,34 @@ def test_drift_estimate_converges_to_a_constant_disturbance():
     assert not np.any(estimator.update(0, 0.0, x, u))  # a new episode starts from zero
 
 
+@pytest.mark.parametrize("k_lift", [0.72, 1.0])
+def test_lift_ratio_read_from_the_drift_estimate_finds_the_flights_lift(k_lift):
+    """A flight with ``k_L`` times the nominal lift, observed every 0.1 s: the lift ratio that
+    the alpha row's drift shows comes within 0.05 of ``k_L`` in 3 s, and the margin it sets
+    counts on ``k_L`` of the pull-up."""
+    from baselines.nmpc_constraints import StateLimits, lift_ratio, nominal_load_factor
+    from baselines.nmpc_disturbance import DriftEstimator
+    from lucontrol_env.model.airframe import load_airframe
+    from lucontrol_env.model.integrate import simulate
+
+    m = load_airframe().arrays
+    u = np.array([-0.02, 110.0])
+    x0 = np.array([800.0, 0.06, 0.06, 0.0, 15000.0, 0.0])
+    flown = simulate(m, x0, np.tile(u, (30, 1)), 0.1, aero_scale=np.array([k_lift, 1.0, 1.0]))
+    estimator = DriftEstimator(m, gain=0.3)
+    for k, x in enumerate(flown):
+        w = estimator.update(0, 0.1 * k, x, u)
+    seen = lift_ratio(nominal_load_factor(m, flown[-1], u), w[1], flown[-1][0])
+    assert seen == pytest.approx(k_lift, abs=0.05)
+    limits = StateLimits(pull_up_g=2.0, pull_up_scales_with_lift=True)
+    assert limits.ground_margin(seen)[1] == pytest.approx(
+        StateLimits(pull_up_g=2.0 * seen).ground_margin()[1]
+    )
+    assert lift_ratio(0.1, w[1], flown[-1][0]) is None  # too little lift to tell
+    with pytest.raises(ValueError, match="lift_ratio"):
+        limits.ground_margin(0.2)
+
+
 def test_penalised_qp_is_the_bounded_least_squares_without_rows_and_keeps_a_row():
     from scipy.optimize import lsq_linear
 
@@ -265,6 +293,6 @@ def test_ground_margin_study_reports_what_each_setting_flies(tmp_path):
     (case,) = board["entries"][0]["suites"]["table1"]["cases"]
     assert rows[0]["suites"]["table1"]["E_bar_star_ft"][case["case"]] == case["E_bar_ft"]
     assert (
-        "| tau 0 s, pull-up 1.5 g, clearance 25 ft | 0 of 1"
+        "| tau 0 s, pull-up 2 g x lift ratio, clearance 25 ft | 0 of 1"
         in (tmp_path / "nmpc_ground_margin.md").read_text()
     )

@@ -31,14 +31,15 @@ from benchmarks.leaderboard.scoring import summarise_suite
 from benchmarks.leaderboard.seed_stats import penalised_e_bar
 from lucontrol_env.io import atomic_write_text
 
-#: The settings compared, as ``StateLimits`` fields of the ground row: the shipped one (1.5 g
-#: pull-up), a 2 g and a 3 g pull-up, the earlier 2 s of sink, and 0.5 s of sink.
+#: The settings compared, as ``StateLimits`` fields of the ground row: the shipped one (a 2 g
+#: pull-up scaled by the lift ratio the flight is seen to produce), the same 2 g unscaled, the
+#: earlier 1.5 g unscaled, a 2.5 g pull-up scaled, and the first constrained NMPC's 2 s of sink.
 MARGINS: tuple[dict[str, Any], ...] = (
     {},
-    {"pull_up_g": 2.0},
-    {"pull_up_g": 3.0},
+    {"pull_up_scales_with_lift": False},
+    {"pull_up_g": 1.5, "pull_up_scales_with_lift": False},
+    {"pull_up_g": 2.5},
     {"sink_time_s": 2.0, "pull_up_g": None},
-    {"sink_time_s": 0.5, "pull_up_g": None},
 )
 DEFAULT_SUITES = ("table2", "monte_carlo")
 
@@ -46,6 +47,8 @@ DEFAULT_SUITES = ("table2", "monte_carlo")
 def _label(margin: dict[str, Any]) -> str:
     lim = replace(DEFAULT_LIMITS, **margin)
     pull = "none" if lim.pull_up_g is None else f"{lim.pull_up_g:g} g"
+    if lim.pull_up_g is not None and lim.pull_up_scales_with_lift:
+        pull += " x lift ratio"
     return f"tau {lim.sink_time_s:g} s, pull-up {pull}, clearance {lim.ground_clearance_ft:g} ft"
 
 
