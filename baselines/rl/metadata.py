@@ -4,10 +4,15 @@
 from __future__ import annotations
 
 import platform
+import time
 from importlib import metadata as importlib_metadata
 from typing import Any
 
 from baselines.rl.config import TrainConfig
+from baselines.rl.zoo import ZooEntry
+from lucontrol_env.envs.config import DEFAULT_CONTROL_DT_S
+from lucontrol_env.envs.wrappers import INCREMENT_GAIN
+from lucontrol_env.model.provenance import model_stamp
 
 _PACKAGES = ("lucontrol", "stable-baselines3", "torch", "gymnasium", "numpy", "numba", "rl_zoo3")
 
@@ -58,3 +63,42 @@ def jsonable_hyperparams(raw: dict[str, Any]) -> dict[str, Any]:
         else:
             out[key] = repr(value)
     return out
+
+
+def run_metadata(
+    cfg: TrainConfig,
+    entry: ZooEntry,
+    steps: int,
+    wall_time_s: float,
+    parts: list[dict[str, Any]] | None,
+    warm_start: dict[str, Any] | None,
+) -> dict[str, Any]:
+    """The metadata of a model trained ``steps`` env steps in ``wall_time_s`` (``model.json``):
+    what it trained with (``hyperparams``: the last part's; ``training_parts``: each start and
+    resume, from which timestep, with what it changed; ``warm_start``: the record of a warm
+    start, if the run had one) and the model stamp (package version, tables' SHA-256)."""
+    transform = None
+    if any(w.endswith("IncrementalAction") for w in entry.env_wrappers):
+        transform = {"kind": "incremental", "gain": INCREMENT_GAIN}
+    return {
+        "algo": cfg.algo,
+        "env_id": cfg.env_id,
+        "env_ids": cfg.env_ids,
+        "seed": cfg.seed,
+        "timesteps": steps,
+        "wall_time_s": round(wall_time_s, 1),
+        "command": train_command(cfg, steps),
+        "control_dt_s": float(entry.env_kwargs.get("control_dt_s", DEFAULT_CONTROL_DT_S)),
+        "env_kwargs": entry.env_kwargs,
+        "normalize": entry.normalize,
+        "action_transform": transform,
+        "env_wrappers": entry.env_wrappers,
+        "n_envs": entry.n_envs,
+        "hyperparams": jsonable_hyperparams(entry.raw),
+        "training_parts": parts or [],
+        "warm_start": warm_start,
+        "library_versions": library_versions(),
+        **model_stamp(),
+        "finished_unix_time": int(time.time()),
+        "config": cfg.to_dict(),
+    }

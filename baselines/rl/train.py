@@ -34,7 +34,6 @@ from __future__ import annotations
 import json
 import pickle
 import shutil
-import time
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
@@ -51,7 +50,7 @@ from baselines.rl.callbacks import (
 )
 from baselines.rl.config import TrainConfig
 from baselines.rl.hp_checks import check_algo_kwargs, constructor_defaults
-from baselines.rl.metadata import jsonable_hyperparams, library_versions, train_command
+from baselines.rl.metadata import run_metadata
 from baselines.rl.resume import (
     changes,
     check_resume_changes,
@@ -62,18 +61,22 @@ from baselines.rl.resume import (
 )
 from baselines.rl.runs import claim_run_dir, hold_run_lock, resume_point
 from baselines.rl.vec_wrappers import VEC_EQUIVALENTS
+from baselines.rl.warm_start import (
+    WARM_START_MODEL,
+    WarmStartSpec,
+    anchor_for,
+    read_record,
+    start_from_expert,
+)
 from baselines.rl.wrappers import (
-    INCREMENT_GAIN,
     EpisodeMetricsInfo,
     IncrementalAction,
     TrainingReward,
     TrainingRewardWide,
 )
 from baselines.rl.zoo import ZooEntry, import_object, read_entry, split_entry
-from lucontrol_env.envs.config import DEFAULT_CONTROL_DT_S
 from lucontrol_env.envs.sb3_vec import make_sb3_vec_env
 from lucontrol_env.io import atomic_write_bytes, atomic_write_text, to_jsonable
-from lucontrol_env.model.provenance import model_stamp
 
 if TYPE_CHECKING:
     from stable_baselines3.common.base_class import BaseAlgorithm
@@ -150,6 +153,10 @@ def load_entry(cfg: TrainConfig) -> ZooEntry:
             "budget with --timesteps N"
         )
     zoo.algo_kwargs = check_algo_kwargs(cfg.algo, algo_class(cfg.algo), zoo.algo_kwargs)
+    if zoo.warm_start is not None:
+        if cfg.algo != "ppo":
+            raise ValueError(f"warm_start is for PPO (an actor-critic policy); not {cfg.algo}")
+        WarmStartSpec.parse(zoo.warm_start)
     return zoo
 
 
@@ -382,6 +389,8 @@ def _train_in(
         venv = _normalized(venv, entry, ckpt.get("vecnormalize") if ckpt else None, training=True)
         model = _build_model(cfg, entry, venv, run_dir, ckpt, list(plan[1]))
         parts = record_part(run_dir, plan[0], start, entry_hyperparams(entry), plan[1])
+        if ckpt is None and entry.warm_start is not None:
+            _warm_start(cfg, entry, model, run_dir)
     except Exception as exc:
         if fresh:  # a run that never started leaves no folder behind
             shutil.rmtree(run_dir, ignore_errors=True)
@@ -390,6 +399,9 @@ def _train_in(
         raise
     wall_before = float(ckpt["wall_time_s"]) if ckpt else 0.0
     ckpt_cb, callbacks = _callbacks(cfg, entry, run_dir, n_envs, wall_before)
+    anchor = anchor_for(entry.warm_start, run_dir, cfg.seed)
+    if anchor is not None:
+        callbacks.insert(0, anchor)
 
     remaining = total - int(model.num_timesteps)
     try:
@@ -416,6 +428,23 @@ def _train_in(
     wall = ckpt_cb.wall_time_s if remaining > 0 else wall_before
     save_checkpoint(model, run_dir / "checkpoints", int(model.num_timesteps), wall_time_s=wall)
     return finish_run(cfg, entry, model, run_dir, wall, parts)
+
+
+def _warm_start(cfg: TrainConfig, entry: ZooEntry, model: Any, run_dir: Path) -> None:
+    """The entry's warm start (``baselines.rl.warm_start``) on copies of the training stack;
+    the policy it left in ``warm_start_model.zip`` with its metadata."""
+    if not any(w.endswith("IncrementalAction") for w in entry.env_wrappers):
+        raise ValueError("warm_start labels incremental actions: the entry needs IncrementalAction")
+
+    def make_venv(n_envs: int, seed: int) -> Any:
+        return make_vec_env(cfg, entry, n_envs, seed, None)
+
+    spec = WarmStartSpec.parse(entry.warm_start)
+    log = print if cfg.verbose else None
+    record = start_from_expert(model, make_venv, cfg.env_ids[0], spec, cfg.seed, run_dir, log)
+    path = save_model_files(model, run_dir / WARM_START_MODEL)
+    meta = run_metadata(cfg, entry, 0, 0.0, [], record)
+    atomic_write_text(path.with_suffix(".json"), json.dumps(to_jsonable(meta), indent=2))
 
 
 def save_model_files(model: Any, path: Path) -> Path:
@@ -446,29 +475,6 @@ def finish_run(
     SHA-256)."""
     path = save_model_files(model, run_dir / MODEL_FILE)
     steps = int(model.num_timesteps)
-    transform = None
-    if any(w.endswith("IncrementalAction") for w in entry.env_wrappers):
-        transform = {"kind": "incremental", "gain": INCREMENT_GAIN}
-    meta = {
-        "algo": cfg.algo,
-        "env_id": cfg.env_id,
-        "env_ids": cfg.env_ids,
-        "seed": cfg.seed,
-        "timesteps": steps,
-        "wall_time_s": round(wall_time_s, 1),
-        "command": train_command(cfg, steps),
-        "control_dt_s": float(entry.env_kwargs.get("control_dt_s", DEFAULT_CONTROL_DT_S)),
-        "env_kwargs": entry.env_kwargs,
-        "normalize": entry.normalize,
-        "action_transform": transform,
-        "env_wrappers": entry.env_wrappers,
-        "n_envs": entry.n_envs,
-        "hyperparams": jsonable_hyperparams(entry.raw),
-        "training_parts": parts or [],
-        "library_versions": library_versions(),
-        **model_stamp(),
-        "finished_unix_time": int(time.time()),
-        "config": cfg.to_dict(),
-    }
+    meta = run_metadata(cfg, entry, steps, wall_time_s, parts, read_record(run_dir))
     atomic_write_text(run_dir / "model.json", json.dumps(to_jsonable(meta), indent=2))
     return TrainResult(run_dir, path, steps, wall_time_s, meta)

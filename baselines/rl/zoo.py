@@ -6,6 +6,10 @@ are removed before the model is built: ``n_envs``, ``n_timesteps``, ``normalize`
 literal of VecNormalize kwargs), ``env_kwargs``, ``env_wrapper`` (dotted class name),
 ``monitor_kwargs``, ``callback``, ``noise_type`` / ``noise_std`` (off-policy action noise);
 ``policy_kwargs`` may be a Python literal string; learning rates may be ``lin_<value>``.
+
+One key is LuControl's own and removed likewise: ``warm_start`` (a mapping, or a dict literal),
+the settings of a behaviour-cloning warm start from a scripted expert before training
+(``baselines.rl.warm_start``); an entry with it is not an ``rl_zoo3`` entry.
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ class ZooEntry:
         callbacks: Dotted names of callback classes.
         algo_kwargs: Everything else, ready for the algorithm's constructor (``policy`` included).
         raw: The entry as read (for the metadata).
+        warm_start: The ``warm_start`` settings as written, or ``None``.
     """
 
     n_envs: int
@@ -44,6 +49,7 @@ class ZooEntry:
     callbacks: list[str]
     algo_kwargs: dict[str, Any]
     raw: dict[str, Any] = field(default_factory=dict)
+    warm_start: dict[str, Any] | None = None
 
 
 def _literal(value: Any, name: str = "value") -> Any:
@@ -133,6 +139,9 @@ def split_entry(entry: dict[str, Any], n_actions: int = 2) -> ZooEntry:
     monitor_kwargs = _literal(hp.pop("monitor_kwargs", {}), "monitor_kwargs") or {}
     if not isinstance(monitor_kwargs, dict):
         raise ValueError(f"hyperparameter monitor_kwargs must be a mapping; got {monitor_kwargs!r}")
+    warm_start = _literal(hp.pop("warm_start", None), "warm_start")
+    if warm_start is not None and not isinstance(warm_start, dict):
+        raise ValueError(f"hyperparameter warm_start must be a mapping; got {warm_start!r}")
     callback = hp.pop("callback", [])
     callbacks = [callback] if isinstance(callback, str) else list(callback or [])
     for key in ("policy_kwargs", "replay_buffer_kwargs"):
@@ -169,6 +178,7 @@ def split_entry(entry: dict[str, Any], n_actions: int = 2) -> ZooEntry:
         callbacks=callbacks,
         algo_kwargs=hp,
         raw=raw,
+        warm_start=warm_start,
     )
 
 

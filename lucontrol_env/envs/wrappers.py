@@ -15,7 +15,13 @@ import numpy as np
 from lucontrol_env.sim.metrics import TIME_LIMIT_REASON
 from lucontrol_env.sim.observation import OBS_SLICES
 
-__all__ = ["INCREMENT_GAIN", "TIME_LIMIT_REASON", "IncrementalAction", "incremental_to_env_action"]
+__all__ = [
+    "INCREMENT_GAIN",
+    "TIME_LIMIT_REASON",
+    "IncrementalAction",
+    "env_to_incremental_action",
+    "incremental_to_env_action",
+]
 
 #: Largest change of the env action per step under ``IncrementalAction`` (full-scale units).
 INCREMENT_GAIN = 0.2
@@ -32,6 +38,19 @@ def incremental_to_env_action(
     a = np.clip(np.asarray(action, dtype=np.float32), -1.0, 1.0)
     prev = obs[..., _PREV]
     return np.clip(prev + np.float32(gain) * a.reshape(prev.shape), -1.0, 1.0).astype(np.float32)
+
+
+def env_to_incremental_action(
+    observation: np.ndarray, env_action: np.ndarray, gain: float = INCREMENT_GAIN
+) -> np.ndarray:
+    """The incremental action that comes nearest an env action: ``a = clip((a_env - a_prev) /
+    gain, -1, 1)``, with ``a_prev`` read from the observation as in ``incremental_to_env_action``,
+    of which it is the inverse wherever the move is within ``gain`` (a larger move is cut to
+    ``gain``). Single observations (40,) and batches (N, 40)."""
+    obs = np.asarray(observation, dtype=np.float32)
+    prev = obs[..., _PREV]
+    target = np.clip(np.asarray(env_action, dtype=np.float32).reshape(prev.shape), -1.0, 1.0)
+    return np.clip((target - prev) / np.float32(gain), -1.0, 1.0).astype(np.float32)
 
 
 class IncrementalAction(gym.Wrapper):

@@ -1,0 +1,416 @@
+"""A behaviour-cloning warm start of a PPO agent from a scripted expert's flights (DAgger).
+
+Before PPO takes its first step, ``warm_start`` flies ``rounds`` labelled rollouts of the training
+stack (``baselines.rl.demonstrations.fly_labelled``), round ``r`` with the expert flying each step
+with probability ``beta_r = beta_decay^r`` and the policy being trained flying the rest, and
+after each round fits the policy to every label so far:
+
+    minimise  mean_i |mu(o'_i) - a*_i|^2  +  c_V mean_{i complete} (V(o'_i) - G_i)^2,
+
+with ``o'`` the observation as VecNormalize gives it to the policy, ``mu`` the policy's mean
+action, ``a*`` the expert's label, ``G`` the discounted return of the training reward scaled as
+VecNormalize scales it (an episode cut by the rollout's end is left out of the value term), and
+the log standard deviation left as the recipe sets it. VecNormalize's statistics are first
+updated with every observation and return of the rollouts, as training would update them, so
+PPO starts from the statistics the policy was fitted under. PPO then trains on its own reward. With
+``anchor_batches`` > 0 the labels stay in the objective: before each PPO rollout
+(``DemonstrationAnchor``) the policy takes ``anchor_batches`` Adam steps on
+
+    anchor_weight mean_{i in batch} |mu(o'_i) - a*_i|^2
+
+over random batches of the labels, the observations normalised with the statistics of the
+moment (a behaviour-cloning term beside PPO's, as in DAPG, Rajeswaran et al. 2018, whose weight
+here does not decay). Without it PPO drifts from the cloned policy within the first 0.5 M steps
+and its nominal flights get worse (``docs/guide/challenge_agents.md``).
+
+The expert's env steps are not PPO's: the run's metadata records them apart (``warm_start`` in
+``model.json``: rounds, env steps, wall time, the fit's errors), and ``warm_start_model.zip``
+beside the model is the policy as the warm start left it.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+from baselines.registry import make_policy
+from baselines.rl.demonstrations import Rollout, fly_labelled
+from lucontrol_env.envs.wrappers import INCREMENT_GAIN
+from lucontrol_env.io import atomic_write_bytes, atomic_write_text, to_jsonable
+
+#: The warm start's record and labels, and the policy it left, in the run directory.
+WARM_START_FILE = "warm_start.json"
+WARM_START_LABELS = "warm_start_labels.npz"
+WARM_START_MODEL = "warm_start_model.zip"
+
+#: Makes the demonstration env: ``(n_envs, seed) -> VecEnv`` (the training stack, not normalised).
+VenvFactory = Callable[[int, int], Any]
+
+
+@dataclass(frozen=True)
+class WarmStartSpec:
+    """What a hyperparameter file's ``warm_start`` entry sets (each key optional).
+
+    Attributes:
+        expert: The scripted policy cloned (a registered name; flown without the env, so it
+            reads only the observation).
+        n_envs: Env copies per rollout.
+        rounds: Labelled rollouts; the first is the expert's alone.
+        beta_decay: ``beta_r = beta_decay^r``, the expert's share of round ``r``'s steps.
+        epochs: Passes over all labels so far after each round.
+        batch_size: Labels per gradient step.
+        learning_rate: Adam's step size.
+        value_weight: ``c_V``, the weight of the value term.
+        anchor_batches: Behaviour-cloning batches before each PPO rollout (0: none).
+        anchor_weight: The weight of that term.
+    """
+
+    expert: str = "nmpc"
+    n_envs: int = 32
+    rounds: int = 3
+    beta_decay: float = 0.5
+    epochs: int = 10
+    batch_size: int = 1024
+    learning_rate: float = 1e-3
+    value_weight: float = 1.0
+    anchor_batches: int = 0
+    anchor_weight: float = 1.0
+
+    @classmethod
+    def parse(cls, value: Any) -> WarmStartSpec:
+        """A spec from the entry's mapping.
+
+        Raises:
+            ValueError: Not a mapping, an unknown key, or a value of the wrong type or range.
+        """
+        if not isinstance(value, dict):
+            raise ValueError(f"warm_start must be a mapping of its settings; got {value!r}")
+        known = {f.name: f.type for f in fields(cls)}
+        unknown = sorted(set(value) - set(known))
+        if unknown:
+            raise ValueError(f"warm_start: unknown key(s) {unknown}; allowed: {sorted(known)}")
+        spec = cls(**value)
+        spec.check()
+        return spec
+
+    def check(self) -> None:
+        """Raise ``ValueError`` naming the first setting out of range."""
+        ints = {"n_envs": 1, "rounds": 1, "epochs": 1, "batch_size": 1, "anchor_batches": 0}
+        for name, low in ints.items():
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < low:
+                raise ValueError(f"warm_start.{name} must be an integer >= {low}; got {v!r}")
+        for name, lo, hi in (("beta_decay", 0.0, 1.0), ("learning_rate", 0.0, 1.0),
+                             ("value_weight", 0.0, 1e6), ("anchor_weight", 0.0, 1e6)):  # fmt: skip
+            v = getattr(self, name)
+            if not isinstance(v, (int, float)) or not (lo <= v <= hi) or not np.isfinite(v):
+                raise ValueError(f"warm_start.{name} must be a number in [{lo}, {hi}]; got {v!r}")
+        if not isinstance(self.expert, str) or not self.expert:
+            raise ValueError(f"warm_start.expert must be a policy name; got {self.expert!r}")
+
+
+def _update_statistics(vecnorm: Any, rollout: Rollout, gamma: float) -> None:
+    """VecNormalize's running statistics updated as its ``step_wait`` would have updated them
+    over the rollout: the observations, and the discounted running return of the rewards."""
+    if vecnorm is None:
+        return
+    obs = rollout.observations
+    running = np.zeros(obs.shape[1])
+    for t in range(obs.shape[0]):
+        if vecnorm.norm_obs:
+            vecnorm.obs_rms.update(obs[t].astype(np.float64))
+        running = running * gamma + rollout.rewards[t]
+        if vecnorm.norm_reward:
+            vecnorm.ret_rms.update(running)
+        running[rollout.dones[t] > 0.5] = 0.0
+
+
+def _normaliser(vecnorm: Any) -> Callable[[np.ndarray], np.ndarray]:
+    if vecnorm is None:
+        return lambda o: np.asarray(o, dtype=np.float32)
+    return lambda o: np.asarray(vecnorm.normalize_obs(np.asarray(o)), dtype=np.float32)
+
+
+def _reward_scale(vecnorm: Any) -> Callable[[np.ndarray], np.ndarray]:
+    if vecnorm is None or not vecnorm.norm_reward:
+        return lambda r: np.asarray(r, dtype=np.float64)
+    return lambda r: np.asarray(vecnorm.normalize_reward(np.asarray(r)), dtype=np.float64)
+
+
+def fit_policy(
+    policy: Any,
+    rollouts: list[Rollout],
+    vecnorm: Any,
+    gamma: float,
+    spec: WarmStartSpec,
+    rng: np.random.Generator,
+) -> dict[str, float]:
+    """Fit an SB3 ``ActorCriticPolicy`` to the labels and returns of ``rollouts`` (the module's
+    loss) for ``spec.epochs`` passes: the mean action error before the fit, and the last pass's
+    mean action and value errors."""
+    import torch
+
+    norm = _normaliser(vecnorm)
+    scale = _reward_scale(vecnorm)
+    obs = np.concatenate([norm(r.observations.reshape(-1, r.observations.shape[-1]))
+                          for r in rollouts])  # fmt: skip
+    labels = np.concatenate([r.labels.reshape(-1, 2) for r in rollouts])
+    returns = np.concatenate([r.returns(gamma, scale).reshape(-1) for r in rollouts])
+    complete = np.concatenate([r.complete.reshape(-1) for r in rollouts]).astype(np.float32)
+    device = policy.device
+    to = lambda a: torch.as_tensor(a, dtype=torch.float32, device=device)  # noqa: E731
+    obs_t, lab_t, ret_t, mask_t = to(obs), to(labels), to(returns), to(complete)
+    params = [p for name, p in policy.named_parameters() if name != "log_std"]
+    optimiser = torch.optim.Adam(params, lr=spec.learning_rate)
+    with torch.no_grad():
+        before = float(((policy.get_distribution(obs_t).distribution.mean - lab_t) ** 2).mean())
+    policy.set_training_mode(True)
+    n = obs.shape[0]
+    action_err = value_err = float("nan")
+    for _ in range(spec.epochs):
+        order = torch.as_tensor(rng.permutation(n), device=device)
+        sums = np.zeros(3)
+        for start in range(0, n, spec.batch_size):
+            idx = order[start : start + spec.batch_size]
+            o, m = obs_t[idx], mask_t[idx]
+            mean = policy.get_distribution(o).distribution.mean
+            action_loss = ((mean - lab_t[idx]) ** 2).mean()
+            value = policy.predict_values(o).flatten()
+            value_loss = (((value - ret_t[idx]) ** 2) * m).sum() / m.sum().clamp(min=1.0)
+            loss = action_loss + spec.value_weight * value_loss
+            optimiser.zero_grad()
+            loss.backward()
+            optimiser.step()
+            weight = float(m.sum().item())
+            sums += (action_loss.item() * len(idx), value_loss.item() * weight, weight)
+        action_err = sums[0] / n
+        value_err = sums[1] / max(sums[2], 1.0)
+    policy.set_training_mode(False)
+    return {
+        "action_mse_before": round(before, 6),
+        "action_mse": round(action_err, 6),
+        "value_mse": round(value_err, 6),
+    }
+
+
+@dataclass
+class Labels:
+    """Every label of a warm start: ``observations`` (M, 40) as the env gave them (not
+    normalised) and the expert's incremental ``actions`` (M, 2)."""
+
+    observations: np.ndarray
+    actions: np.ndarray
+
+    @classmethod
+    def of(cls, rollouts: list[Rollout]) -> Labels:
+        obs = np.concatenate(
+            [r.observations.reshape(-1, r.observations.shape[-1]) for r in rollouts]
+        )
+        return cls(
+            obs.astype(np.float32), np.concatenate([r.labels.reshape(-1, 2) for r in rollouts])
+        )
+
+    def save(self, path: Any) -> None:
+        """Write ``observations`` and ``actions`` to an ``.npz`` file (atomically)."""
+        buf = io.BytesIO()
+        np.savez_compressed(buf, observations=self.observations, actions=self.actions)
+        atomic_write_bytes(path, buf.getvalue())
+
+    @classmethod
+    def load(cls, path: Any) -> Labels:
+        with np.load(path) as data:
+            return cls(data["observations"], data["actions"])
+
+
+class DemonstrationAnchor(BaseCallback):
+    """The behaviour-cloning term kept beside PPO's (the module docstring): before each rollout,
+    ``batches`` Adam steps on ``weight`` times the mean squared error of the policy's mean
+    action to the expert's labels, over random batches of ``batch_size`` labels.
+
+    Args:
+        labels: The warm start's labels.
+        batches: Steps per rollout.
+        batch_size: Labels per step.
+        learning_rate: Adam's step size.
+        weight: The term's weight.
+        seed: The batches' draw.
+    """
+
+    def __init__(self, labels: Labels, batches: int, batch_size: int, learning_rate: float,
+                 weight: float, seed: int) -> None:  # fmt: skip
+        super().__init__()
+        self.labels = labels
+        self.batches = int(batches)
+        self.batch_size = int(batch_size)
+        self.learning_rate = float(learning_rate)
+        self.weight = float(weight)
+        self.rng = np.random.default_rng(seed)
+        self._optimiser: Any = None
+        self.last_mse = float("nan")
+
+    def _on_training_start(self) -> None:
+        import torch
+
+        params = [p for name, p in self.model.policy.named_parameters()
+                  if name != "log_std" and "value" not in name]  # fmt: skip
+        self._optimiser = torch.optim.Adam(params, lr=self.learning_rate)
+
+    def _on_rollout_start(self) -> None:
+        import torch
+
+        if self.batches <= 0 or self._optimiser is None:
+            return
+        policy: Any = self.model.policy
+        norm = _normaliser(self.model.get_vec_normalize_env())
+        total = 0.0
+        for _ in range(self.batches):
+            idx = self.rng.integers(0, len(self.labels.actions), self.batch_size)
+            obs = torch.as_tensor(norm(self.labels.observations[idx]), device=policy.device)
+            target = torch.as_tensor(self.labels.actions[idx], device=policy.device)
+            mse = ((policy.get_distribution(obs).distribution.mean - target) ** 2).mean()
+            self._optimiser.zero_grad()
+            (self.weight * mse).backward()
+            self._optimiser.step()
+            total += mse.item()
+        self.last_mse = total / self.batches
+        self.logger.record("warm_start/anchor_action_mse", self.last_mse)
+
+    def _on_step(self) -> bool:
+        return True
+
+
+def warm_start(
+    model: Any,
+    make_venv: VenvFactory,
+    env_id: str,
+    spec: WarmStartSpec,
+    seed: int,
+    *,
+    gain: float = INCREMENT_GAIN,
+    log: Callable[[str], None] | None = print,
+) -> tuple[dict[str, Any], Labels]:
+    """Fit ``model``'s policy (and its VecNormalize statistics) to ``spec.expert``'s labels
+    (the module docstring); the summary for the run's metadata, and the labels.
+
+    Args:
+        model: A PPO model (an ``ActorCriticPolicy``), its env normalised or not.
+        make_venv: Builds the demonstration env ``(n_envs, seed)``.
+        env_id: The env id (the expert is built for it).
+        spec: The warm start's settings.
+        seed: The run's seed (rollouts are seeded from ``seed + 20,000``).
+        gain: The agent's incremental action gain.
+        log: Where each round's line goes (``None``: nowhere).
+
+    Raises:
+        ValueError: A model that is not an actor-critic with a Gaussian policy (PPO, A2C).
+    """
+    from stable_baselines3.common.policies import ActorCriticPolicy
+
+    if not isinstance(model.policy, ActorCriticPolicy):
+        raise ValueError(
+            f"warm_start needs an actor-critic policy (PPO); {type(model).__name__} has "
+            f"{type(model.policy).__name__}"
+        )
+    t0 = time.perf_counter()
+    vecnorm = model.get_vec_normalize_env()
+    gamma = float(getattr(model, "gamma", 0.99))
+    expert = make_policy(spec.expert, env_id)
+    norm = _normaliser(vecnorm)
+    rng = np.random.default_rng(seed + 20_000)
+
+    def learner(obs: np.ndarray) -> np.ndarray:
+        action, _ = model.policy.predict(norm(obs), deterministic=True)
+        return np.asarray(action, dtype=np.float32)
+
+    rollouts: list[Rollout] = []
+    rounds: list[dict[str, Any]] = []
+    for r in range(spec.rounds):
+        beta = float(spec.beta_decay**r)
+        venv = make_venv(spec.n_envs, seed + 20_000 + r)
+        try:
+            rollout = fly_labelled(venv, expert, None if r == 0 else learner, beta, rng, gain=gain)
+        finally:
+            venv.close()
+        _update_statistics(vecnorm, rollout, gamma)
+        rollouts.append(rollout)
+        errors = fit_policy(model.policy, rollouts, vecnorm, gamma, spec, rng)
+        e_max = rollout.episode_e_max_ft
+        row = {
+            "round": r,
+            "beta": round(beta, 6),
+            "env_steps": rollout.n_steps,
+            "expert_share": round(float(rollout.expert_steps.mean()), 4),
+            "episodes": len(e_max),
+            "median_E_max_ft": round(float(np.median(e_max)), 2) if e_max else None,
+            **errors,
+            "elapsed_s": round(time.perf_counter() - t0, 1),
+        }
+        rounds.append(row)
+        if log is not None:
+            log(
+                f"warm start round {r}: beta {beta:.3f}, {row['env_steps']} steps, median E_max "
+                f"{row['median_E_max_ft']} ft, action MSE {errors['action_mse']:.4f}, value MSE "
+                f"{errors['value_mse']:.4f} ({row['elapsed_s']} s)"
+            )
+    record = {
+        **asdict(spec),
+        "labels": int(sum(r.n_steps for r in rollouts)),
+        "env_steps": int(sum(r.n_steps for r in rollouts)),
+        "wall_time_s": round(time.perf_counter() - t0, 1),
+        "rounds": rounds,
+    }
+    return record, Labels.of(rollouts)
+
+
+def start_from_expert(
+    model: Any,
+    make_venv: VenvFactory,
+    env_id: str,
+    spec: WarmStartSpec,
+    seed: int,
+    run_dir: Path,
+    log: Callable[[str], None] | None = print,
+) -> dict[str, Any]:
+    """``warm_start`` for a training run: its record in ``run_dir/warm_start.json`` and its
+    labels in ``run_dir/warm_start_labels.npz`` (which a resumed run's anchor reads back)."""
+    record, labels = warm_start(model, make_venv, env_id, spec, seed, gain=INCREMENT_GAIN, log=log)
+    labels.save(run_dir / WARM_START_LABELS)
+    atomic_write_text(run_dir / WARM_START_FILE, json.dumps(to_jsonable(record), indent=2))
+    return record
+
+
+def read_record(run_dir: Path) -> dict[str, Any] | None:
+    """The run's warm-start record, or ``None`` if it had none."""
+    path = run_dir / WARM_START_FILE
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def anchor_for(
+    settings: dict[str, Any] | None, run_dir: Path, seed: int
+) -> DemonstrationAnchor | None:
+    """The behaviour-cloning term beside PPO's when the entry's ``warm_start`` settings ask for
+    one (``anchor_batches`` > 0), on the labels the run's warm start saved.
+
+    Raises:
+        FileNotFoundError: The labels are missing.
+    """
+    if settings is None:
+        return None
+    spec = WarmStartSpec.parse(settings)
+    if spec.anchor_batches == 0:
+        return None
+    path = run_dir / WARM_START_LABELS
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} is missing: the anchor term needs the warm start's labels")
+    return DemonstrationAnchor(
+        Labels.load(path), spec.anchor_batches, spec.batch_size, spec.learning_rate,
+        spec.anchor_weight, seed + 30_000,
+    )  # fmt: skip

@@ -1,0 +1,186 @@
+"""The behaviour-cloning warm start: labels in the agent's action space, DAgger's mixture, the fit,
+and a training run that starts from it."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from baselines.rl.demonstrations import Rollout, fly_labelled  # noqa: E402
+from baselines.rl.warm_start import WarmStartSpec  # noqa: E402
+from lucontrol_env.envs.sb3_vec import make_sb3_vec_env  # noqa: E402
+from lucontrol_env.envs.wrappers import (  # noqa: E402
+    INCREMENT_GAIN,
+    env_to_incremental_action,
+    incremental_to_env_action,
+)
+from lucontrol_env.sim.observation import OBS_DIM, OBS_SLICES  # noqa: E402
+
+
+def _obs_with_previous(prev: np.ndarray) -> np.ndarray:
+    obs = np.zeros((len(prev), OBS_DIM), dtype=np.float32)
+    obs[:, OBS_SLICES["previous_action"]] = prev
+    return obs
+
+
+def test_incremental_label_inverts_the_action_map_and_cuts_larger_moves():
+    rng = np.random.default_rng(0)
+    prev = rng.uniform(-1, 1, (200, 2)).astype(np.float32)
+    obs = _obs_with_previous(prev)
+    inc = rng.uniform(-1, 1, (200, 2)).astype(np.float32)
+    target = incremental_to_env_action(obs, inc)
+    label = env_to_incremental_action(obs, target)
+    # the env action the label gives back is the target (the move is within the gain)
+    np.testing.assert_allclose(incremental_to_env_action(obs, label), target, atol=1e-6)
+    far = np.clip(prev + 3 * INCREMENT_GAIN, -1, 1)
+    cut = env_to_incremental_action(obs, far)
+    assert np.all(np.abs(cut) <= 1.0)
+    moved = far - prev > INCREMENT_GAIN
+    np.testing.assert_array_equal(cut[moved], 1.0)
+
+
+def test_returns_are_discounted_to_each_episode_end():
+    rewards = np.array([[1.0], [2.0], [3.0], [4.0]])
+    dones = np.array([[0.0], [1.0], [0.0], [0.0]])
+    ro = Rollout(
+        observations=np.zeros((4, 1, OBS_DIM), np.float32), labels=np.zeros((4, 1, 2), np.float32),
+        rewards=rewards, dones=dones, complete=np.array([[True], [True], [False], [False]]),
+        expert_steps=np.ones((4, 1), bool), episode_e_max_ft=[],
+    )  # fmt: skip
+    g = ro.returns(0.5, lambda r: r)
+    np.testing.assert_allclose(g[:, 0], [1 + 0.5 * 2, 2, 3 + 0.5 * 4, 4])
+
+
+class _HoldPrevious:
+    """An expert that asks for a fixed env action."""
+
+    def __init__(self, action):
+        self.action = np.asarray(action, np.float32)
+        self.calls = 0
+
+    def predict(self, obs, episode_start=None, deterministic=True):
+        self.calls += 1
+        return np.tile(self.action, (obs.shape[0], 1)), None
+
+
+def _venv(n):
+    from baselines.rl.vec_wrappers import VecIncrementalAction
+
+    return VecIncrementalAction(make_sb3_vec_env("LuChallenge1-v0", n, seed=3, control_dt_s=0.1))
+
+
+def test_a_labelled_rollout_flies_every_copy_to_an_episode_end_with_the_expert_mixture():
+    expert = _HoldPrevious([0.1, 0.9])
+    venv = _venv(3)
+    learner_actions = []
+
+    def learner(obs):
+        a = np.zeros((obs.shape[0], 2), np.float32)
+        learner_actions.append(a)
+        return a
+
+    ro = fly_labelled(venv, expert, learner, 0.5, np.random.default_rng(1))
+    venv.close()
+    t, n = ro.rewards.shape
+    assert n == 3 and ro.observations.shape == (t, 3, OBS_DIM)
+    assert ro.dones.any(axis=0).all()  # every copy ended an episode
+    assert 0.3 < ro.expert_steps.mean() < 0.7 and learner_actions
+    # each label is the increment toward the expert's env action from the observed previous one
+    want = env_to_incremental_action(ro.observations, np.broadcast_to(expert.action, (t, 3, 2)))
+    np.testing.assert_allclose(ro.labels, want)
+    assert np.all(np.isfinite(ro.rewards)) and len(ro.episode_e_max_ft) >= 3
+    with pytest.raises(ValueError, match="learner"):
+        fly_labelled(_venv(1), expert, None, 0.5, np.random.default_rng(1))
+
+
+@pytest.mark.parametrize(
+    "bad", [{"rounds": 0}, {"beta_decay": 1.5}, {"epochs": 2.5}, {"expert": ""}, {"colour": 1}]
+)
+def test_bad_warm_start_settings_are_refused_by_name(bad):
+    with pytest.raises(ValueError, match=next(iter(bad))):
+        WarmStartSpec.parse(bad)
+
+
+def test_a_run_with_a_warm_start_starts_from_the_cloned_policy(tmp_path):
+    """A tiny run: the warm start fits the policy to the expert's labels (its action error falls
+    from round to round's data), records itself in model.json, and leaves a policy that loads and
+    flies the way the shipped agents do."""
+    import gymnasium as gym
+    import yaml
+
+    from baselines.rl.config import TrainConfig
+    from baselines.rl.train import train
+    from baselines.sb3_loading import load_sb3_policy
+
+    hp = tmp_path / "ws.yml"
+    hp.write_text(
+        yaml.safe_dump(
+            {
+                "LuChallenge1-v0": {
+                    "n_envs": 2, "policy": "MlpPolicy", "n_steps": 64, "batch_size": 64,
+                    "n_epochs": 1, "normalize": "{'norm_obs': True, 'norm_reward': True}",
+                    "env_kwargs": {"control_dt_s": 0.1, "randomisation": "paper"},
+                    "env_wrapper": ["baselines.rl.wrappers.IncrementalAction",
+                                    "baselines.rl.wrappers.EpisodeMetricsInfo"],
+                    "warm_start": {"expert": "lu1", "n_envs": 4, "rounds": 2, "epochs": 30,
+                                   "anchor_batches": 2},
+                }
+            }
+        )
+    )  # fmt: skip
+    cfg = TrainConfig(
+        algo="ppo", env_id="LuChallenge1-v0", hyperparams_file=str(hp), total_timesteps=128, seed=0,
+        out_dir=str(tmp_path / "runs"), vectorization="native", eval_freq=0, progress_bar=False,
+        tensorboard=False, checkpoint_freq=0,
+    )  # fmt: skip
+    result = train(cfg)
+    record = result.metadata["warm_start"]
+    assert record["expert"] == "lu1" and [r["round"] for r in record["rounds"]] == [0, 1]
+    assert record["rounds"][0]["expert_share"] == 1.0 and record["rounds"][1]["beta"] == 0.5
+    assert record["env_steps"] == sum(r["env_steps"] for r in record["rounds"]) > 0
+    for r in record["rounds"]:
+        assert r["action_mse"] < 0.5 * r["action_mse_before"]
+    with np.load(result.run_dir / "warm_start_labels.npz") as labels:
+        assert labels["observations"].shape == (record["labels"], OBS_DIM)
+        assert labels["actions"].shape == (record["labels"], 2)
+    saved = json.loads((result.run_dir / "warm_start.json").read_text())
+    assert saved == json.loads(json.dumps(record))
+    # the cloned policy loads the SB3 way and flies an episode to its end
+    policy = load_sb3_policy(str(result.run_dir / "warm_start_model.zip"))
+    env = gym.make("LuChallenge1-v0", control_dt_s=0.1)
+    obs, _ = env.reset(seed=0)
+    done = False
+    while not done:
+        action, _ = policy.predict(obs, deterministic=True)
+        obs, _, terminated, truncated, _ = env.step(action)
+        assert np.all(np.isfinite(obs))
+        done = terminated or truncated
+
+
+def test_the_anchor_pulls_the_policy_toward_the_labels_before_each_rollout():
+    from stable_baselines3 import PPO
+
+    from baselines.rl.warm_start import DemonstrationAnchor, Labels
+
+    venv = _venv(2)
+    from stable_baselines3.common.logger import configure
+
+    model = PPO("MlpPolicy", venv, n_steps=16, batch_size=16, seed=0)
+    model.set_logger(configure(None, []))
+    rng = np.random.default_rng(0)
+    obs = rng.normal(size=(256, OBS_DIM)).astype(np.float32)
+    labels = Labels(obs, np.full((256, 2), 0.5, np.float32))
+    anchor = DemonstrationAnchor(labels, batches=20, batch_size=64, learning_rate=1e-3,
+                                 weight=1.0, seed=0)  # fmt: skip
+    anchor.init_callback(model)
+    anchor.on_training_start({}, {})
+    anchor.on_rollout_start()
+    first = anchor.last_mse
+    for _ in range(5):
+        anchor.on_rollout_start()
+    assert anchor.last_mse < 0.2 * first
+    venv.close()
