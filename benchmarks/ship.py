@@ -114,7 +114,8 @@ def ship_family(
     name: str, members: list[str], group: str | None = None, dest: Path = PRETRAINED_DIR
 ) -> Path:
     """Write ``dest/name.json``: the family of the shipped agents ``members``, one per env id
-    (see the module docstring), with the algorithm, stamp and training budgets of its members.
+    (see the module docstring), with the algorithm, stamp and training budgets of its members,
+    and the expert of each member that was warm-started from one (``warm_start_expert``).
 
     Raises:
         ValueError: If a member is not shipped, was trained on several env ids, or two members
@@ -144,6 +145,9 @@ def ship_family(
         "tasks": tasks,
         "timesteps": {m["env_id"]: m.get("timesteps") for m in metas},
         "wall_time_s": {m["env_id"]: m.get("wall_time_s") for m in metas},
+        "warm_start_expert": {
+            m["env_id"]: m["warm_start"]["expert"] for m in metas if m.get("warm_start")
+        },
         **model_stamp(),
     }
     path = dest / f"{name}.json"

@@ -184,3 +184,17 @@ def test_the_anchor_pulls_the_policy_toward_the_labels_before_each_rollout():
         anchor.on_rollout_start()
     assert anchor.last_mse < 0.2 * first
     venv.close()
+
+
+@pytest.mark.parametrize("env_id", ["LuChallenge1-v0", "LuChallenge2-v0", "LuChallenge3-v0"])
+def test_the_warm_recipe_is_the_challenge_recipe_with_a_warm_start_and_smaller_steps(env_id):
+    from baselines.rl.config import HYPERPARAMS_DIR
+    from baselines.rl.zoo import read_entry
+
+    warm = read_entry(HYPERPARAMS_DIR / "ppo_challenge_warm.yml", env_id)
+    base = read_entry(HYPERPARAMS_DIR / "ppo_challenge.yml", env_id)
+    changed = {k for k in base.keys() | warm.keys() if base.get(k) != warm.get(k)}
+    assert changed == {"warm_start", "learning_rate", "clip_range", "policy_kwargs", "n_timesteps"}
+    assert warm["policy_kwargs"] == base["policy_kwargs"].replace("-1.0", "-2.3")
+    spec = WarmStartSpec.parse(warm["warm_start"])
+    assert spec.expert == "nmpc" and spec.anchor_batches > 0

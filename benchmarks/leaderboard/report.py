@@ -85,12 +85,24 @@ def markdown(result: dict[str, Any]) -> str:
                 cell = f"n/a[^{len(notes)}]"
             cells.append(cell)
         kind = e["kind"] + (" (preview)" if e.get("privileged") else "")
+        kind += " (warm start)" if e.get("warm_start") else ""
         lines.append(f"| {i} | `{name}` | {kind} | {dt} | " + " | ".join(cells) + " |")
     privileged = [
         f"`{e['name']}` {e['privileged']}" for e in result["entries"] if e.get("privileged")
     ]
     if privileged:
         lines += ["", "(preview): " + "; ".join(privileged) + "."]
+    warm = [
+        f"`{e['name']}` ({', '.join(f'{k}: {v}' for k, v in sorted(e['warm_start'].items()))})"
+        for e in result["entries"]
+        if e.get("warm_start")
+    ]
+    if warm:
+        lines += [
+            "",
+            "(warm start): PPO started from a clone of a scripted entry's flights, which read "
+            "only the observation (`warm_start` in the recipe): " + "; ".join(warm) + ".",
+        ]
     if notes:
         lines += ["", "n/a (the entry cannot fly the suite):", ""]
         lines += [f"[^{k}]: {n[2:]}" for k, n in enumerate(notes, 1)]

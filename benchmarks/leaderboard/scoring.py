@@ -178,7 +178,8 @@ def _agent_metadata(spec: str) -> dict[str, Any] | None:
 
 
 def entry_info(spec: str) -> dict[str, Any]:
-    """Name, kind (scripted, learned, user) and, for a pretrained agent, its group and algorithm;
+    """Name, kind (scripted, learned, user) and, for a pretrained agent, its group and algorithm
+    (and ``warm_start``: env id -> the expert its agent was warm-started from, if any);
     for a learned one from other airframe tables (or another version), that note, under
     ``other_model``, also given as an ``OtherModelWarning``."""
     info: dict[str, Any] = {"name": spec, "kind": "user", "group": None}
@@ -191,6 +192,11 @@ def entry_info(spec: str) -> dict[str, Any]:
     if pretrained_info(spec) is not None and meta is not None:
         info.update(kind="learned", group=meta.get("group"), algo=meta.get("algo"))
         info["trained_on"] = meta.get("env_ids") or meta.get("env_id")
+        experts = meta.get("warm_start_expert") or {}
+        if not experts and meta.get("warm_start"):
+            experts = {meta.get("env_id"): meta["warm_start"]["expert"]}
+        if experts:
+            info["warm_start"] = experts
     elif spec.endswith(".zip"):
         info["kind"] = "learned"
     elif spec in POLICIES:
