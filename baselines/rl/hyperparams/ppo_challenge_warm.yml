@@ -59,9 +59,17 @@ LuChallenge2-v0:
     - baselines.rl.wrappers.WideSpeedReward
     - baselines.rl.wrappers.EpisodeMetricsInfo
 
+# Task 3's episodes are 120 s (1,200 steps): 24 copies per round give the same 86,400 labels.
 LuChallenge3-v0:
   <<: *ppo-challenge-warm
   env_wrapper:
     - baselines.rl.wrappers.IncrementalAction
     - baselines.rl.wrappers.AccelerationReward
     - baselines.rl.wrappers.EpisodeMetricsInfo
+  warm_start:
+    expert: nmpc
+    n_envs: 24
+    rounds: 3
+    epochs: 20
+    anchor_batches: 8
+    anchor_weight: 1.0
