@@ -120,6 +120,7 @@ nav:
       - The reproduction report: reproduction/REPRODUCTION.md
       - Leaderboard: leaderboard/index.md
       - Challenge agents, learning curves: learning_curves/LEARNING_CURVES.md
+      - Challenge agents warm-started from NMPC, learning curves: learning_curves_warm/LEARNING_CURVES.md
       - Challenge tasks from Table 1's starts, oracle bounds: learning_curves/start_bounds.md
       - Challenge task 2, training family to +200 ft, learning curve: learning_curves_task2_table1/LEARNING_CURVES.md
       - Challenge task 3, MachFirstRampReward for 5 M steps, learning curve: learning_curves_task3_machfirst/LEARNING_CURVES.md

@@ -198,3 +198,14 @@ def test_the_warm_recipe_is_the_challenge_recipe_with_a_warm_start_and_smaller_s
     assert warm["policy_kwargs"] == base["policy_kwargs"].replace("-1.0", "-2.3")
     spec = WarmStartSpec.parse(warm["warm_start"])
     assert spec.expert == "nmpc" and spec.anchor_batches > 0
+
+
+def test_warm_started_families_say_from_what_on_the_leaderboard():
+    from benchmarks.leaderboard.scoring import entry_info
+
+    warm = entry_info("ppo-warm-challenge-s0")
+    assert warm["kind"] == "learned"
+    assert warm["warm_start"] == {f"LuChallenge{k}-v0": "nmpc" for k in (1, 2)}
+    assert "warm_start" not in entry_info("ppo-challenge-s0")
+    single = entry_info("ppo-warm-challenge2-s1")
+    assert single["warm_start"] == {"LuChallenge2-v0": "nmpc"}

@@ -19,6 +19,8 @@
 #   clip range 0.1, initial action noise exp(-2.3) = 0.1 (was 0.37).
 # On task 3 nmpc holds its altitude and lets Mach lag (E_max 68.6 ft, Mach error 0.173, above the
 # 0.145 the agents are asked for): its clone starts from a flight that misses the Mach target.
+# The task-3 entry is a study (the clones of three seeds, docs/guide/challenge_agents.md), not
+# shipped: the shipped families ppo-warm-challenge-sN fly task 3 with ppo-challenge3-sN.
 
 LuChallenge1-v0: &ppo-challenge-warm
   n_envs: 64
