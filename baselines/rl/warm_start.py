@@ -218,11 +218,11 @@ class Labels:
             obs.astype(np.float32), np.concatenate([r.labels.reshape(-1, 2) for r in rollouts])
         )
 
-    def save(self, path: Any) -> None:
-        """Write ``observations`` and ``actions`` to an ``.npz`` file (atomically)."""
+    def npz_bytes(self) -> bytes:
+        """``observations`` and ``actions`` as the bytes of an ``.npz`` file."""
         buf = io.BytesIO()
         np.savez_compressed(buf, observations=self.observations, actions=self.actions)
-        atomic_write_bytes(path, buf.getvalue())
+        return buf.getvalue()
 
     @classmethod
     def load(cls, path: Any) -> Labels:
@@ -382,7 +382,7 @@ def start_from_expert(
     """``warm_start`` for a training run: its record in ``run_dir/warm_start.json`` and its
     labels in ``run_dir/warm_start_labels.npz`` (which a resumed run's anchor reads back)."""
     record, labels = warm_start(model, make_venv, env_id, spec, seed, gain=INCREMENT_GAIN, log=log)
-    labels.save(run_dir / WARM_START_LABELS)
+    atomic_write_bytes(run_dir / WARM_START_LABELS, labels.npz_bytes())
     atomic_write_text(run_dir / WARM_START_FILE, json.dumps(to_jsonable(record), indent=2))
     return record
 
