@@ -160,9 +160,8 @@ def fit_policy(
 
     norm = _normaliser(vecnorm)
     scale = _reward_scale(vecnorm)
-    obs = np.concatenate([norm(r.observations.reshape(-1, r.observations.shape[-1]))
-                          for r in rollouts])  # fmt: skip
-    labels = np.concatenate([r.labels.reshape(-1, 2) for r in rollouts])
+    every = Labels.of(rollouts)
+    obs, labels = norm(every.observations), every.actions
     returns = np.concatenate([r.returns(gamma, scale).reshape(-1) for r in rollouts])
     complete = np.concatenate([r.complete.reshape(-1) for r in rollouts]).astype(np.float32)
     device = policy.device
