@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from baselines.pretrained import PRETRAINED_DIR, sb3_env
+from baselines.rl.metadata import expert_label
 from benchmarks.leaderboard.flights import fly_cases
 from lucontrol_env.io import atomic_write_text, to_jsonable
 from lucontrol_env.model.provenance import model_stamp
@@ -146,7 +147,7 @@ def ship_family(
         "timesteps": {m["env_id"]: m.get("timesteps") for m in metas},
         "wall_time_s": {m["env_id"]: m.get("wall_time_s") for m in metas},
         "warm_start_expert": {
-            m["env_id"]: m["warm_start"]["expert"] for m in metas if m.get("warm_start")
+            m["env_id"]: expert_label(m["warm_start"]) for m in metas if m.get("warm_start")
         },
         **model_stamp(),
     }

@@ -98,11 +98,38 @@ def test_a_labelled_rollout_flies_every_copy_to_an_episode_end_with_the_expert_m
 
 
 @pytest.mark.parametrize(
-    "bad", [{"rounds": 0}, {"beta_decay": 1.5}, {"epochs": 2.5}, {"expert": ""}, {"colour": 1}]
+    "bad",
+    [
+        {"rounds": 0},
+        {"beta_decay": 1.5},
+        {"epochs": 2.5},
+        {"expert": ""},
+        {"colour": 1},
+        {"expert_kwargs": [("sigma_altitude_ft", 50.0)]},
+        {"expert_kwargs": {"sigma_altitude_ft": 50.0}, "expert": "my_module:Policy"},
+    ],
 )
 def test_bad_warm_start_settings_are_refused_by_name(bad):
     with pytest.raises(ValueError, match=next(iter(bad))):
         WarmStartSpec.parse(bad)
+
+
+def test_an_experts_settings_reach_it_and_unknown_ones_are_refused_by_name():
+    from baselines.rl.metadata import expert_label
+
+    spec = WarmStartSpec.parse(
+        {"expert_kwargs": {"sigma_altitude_ft": 50.0, "sigma_velocity_fps": 2.0}}
+    )
+    expert = spec.build_expert("LuChallenge3-v0")
+    np.testing.assert_allclose(expert.sigma[:2], [50.0, 2.0])
+    assert expert.reference is None  # built without the env: it reads only the observation
+    assert WarmStartSpec().build_expert("LuChallenge3-v0").sigma[0] == 5.0
+    assert expert_label({"expert": "nmpc", "expert_kwargs": spec.expert_kwargs}) == (
+        "nmpc (sigma_altitude_ft=50, sigma_velocity_fps=2)"
+    )
+    assert expert_label({"expert": "nmpc"}) == "nmpc"
+    with pytest.raises(ValueError, match="sigma_alt.*not settings of 'nmpc'"):
+        WarmStartSpec.parse({"expert_kwargs": {"sigma_alt": 1.0}}).build_expert("LuChallenge3-v0")
 
 
 def test_a_run_with_a_warm_start_starts_from_the_cloned_policy(tmp_path):
@@ -194,7 +221,13 @@ def test_the_warm_recipe_is_the_challenge_recipe_with_a_warm_start_and_smaller_s
     warm = read_entry(HYPERPARAMS_DIR / "ppo_challenge_warm.yml", env_id)
     base = read_entry(HYPERPARAMS_DIR / "ppo_challenge.yml", env_id)
     changed = {k for k in base.keys() | warm.keys() if base.get(k) != warm.get(k)}
-    assert changed == {"warm_start", "learning_rate", "clip_range", "policy_kwargs", "n_timesteps"}
+    # the budget may stay the plain recipe's (task 2: 3 M steps in both)
+    assert changed - {"n_timesteps"} == {
+        "warm_start",
+        "learning_rate",
+        "clip_range",
+        "policy_kwargs",
+    }
     assert warm["policy_kwargs"] == base["policy_kwargs"].replace("-1.0", "-2.3")
     spec = WarmStartSpec.parse(warm["warm_start"])
     assert spec.expert == "nmpc" and spec.anchor_batches > 0

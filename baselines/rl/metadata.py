@@ -102,3 +102,13 @@ def run_metadata(
         "finished_unix_time": int(time.time()),
         "config": cfg.to_dict(),
     }
+
+
+def expert_label(warm_start: dict[str, Any]) -> str:
+    """The expert a warm start cloned, as the leaderboard names it: ``nmpc``, or with its
+    settings, ``nmpc (sigma_altitude_ft=50, sigma_velocity_fps=2)``."""
+    kwargs = warm_start.get("expert_kwargs") or {}
+    settings = ", ".join(
+        f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in kwargs.items()
+    )
+    return f"{warm_start['expert']} ({settings})" if settings else str(warm_start["expert"])

@@ -34,14 +34,14 @@ import io
 import json
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
-from baselines.registry import make_policy
+from baselines.registry import POLICIES, make_policy
 from baselines.rl.demonstrations import Rollout, fly_labelled
 from lucontrol_env.envs.wrappers import INCREMENT_GAIN
 from lucontrol_env.io import atomic_write_bytes, atomic_write_text, to_jsonable
@@ -62,6 +62,8 @@ class WarmStartSpec:
     Attributes:
         expert: The scripted policy cloned (a registered name; flown without the env, so it
             reads only the observation).
+        expert_kwargs: Settings passed to the expert's factory (``make_nmpc(env_id, None,
+            **expert_kwargs)`` for ``nmpc``); empty: the registered policy as it is.
         n_envs: Env copies per rollout.
         rounds: Labelled rollouts; the first is the expert's alone.
         beta_decay: ``beta_r = beta_decay^r``, the expert's share of round ``r``'s steps.
@@ -74,6 +76,7 @@ class WarmStartSpec:
     """
 
     expert: str = "nmpc"
+    expert_kwargs: dict[str, Any] = field(default_factory=dict)
     n_envs: int = 32
     rounds: int = 3
     beta_decay: float = 0.5
@@ -115,6 +118,32 @@ class WarmStartSpec:
                 raise ValueError(f"warm_start.{name} must be a number in [{lo}, {hi}]; got {v!r}")
         if not isinstance(self.expert, str) or not self.expert:
             raise ValueError(f"warm_start.expert must be a policy name; got {self.expert!r}")
+        kwargs = self.expert_kwargs
+        if not isinstance(kwargs, dict) or not all(isinstance(k, str) for k in kwargs):
+            raise ValueError(
+                f"warm_start.expert_kwargs must be a mapping of setting names; got {kwargs!r}"
+            )
+        if kwargs and self.expert not in POLICIES:
+            raise ValueError(
+                f"warm_start.expert_kwargs need a registered expert ({', '.join(sorted(POLICIES))}); "
+                f"got {self.expert!r}"
+            )
+
+    def build_expert(self, env_id: str) -> Any:
+        """The expert for ``env_id``, built without the env (it reads only the observation).
+
+        Raises:
+            ValueError: ``expert_kwargs`` the expert's factory does not take.
+        """
+        if not self.expert_kwargs:
+            return make_policy(self.expert, env_id)
+        try:
+            return POLICIES[self.expert](env_id, None, **self.expert_kwargs)
+        except TypeError as exc:
+            raise ValueError(
+                f"warm_start.expert_kwargs {sorted(self.expert_kwargs)} are not settings of "
+                f"{self.expert!r}: {exc}"
+            ) from exc
 
 
 def _update_statistics(vecnorm: Any, rollout: Rollout, gamma: float) -> None:
@@ -321,7 +350,7 @@ def warm_start(
     t0 = time.perf_counter()
     vecnorm = model.get_vec_normalize_env()
     gamma = float(getattr(model, "gamma", 0.99))
-    expert = make_policy(spec.expert, env_id)
+    expert = spec.build_expert(env_id)
     norm = _normaliser(vecnorm)
     rng = np.random.default_rng(seed + 20_000)
 

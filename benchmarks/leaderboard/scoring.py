@@ -11,6 +11,7 @@ import numpy as np
 
 from baselines.pretrained import pretrained_info
 from baselines.registry import POLICIES
+from baselines.rl.metadata import expert_label
 from baselines.sb3_loading import agent_label, read_metadata
 from benchmarks.leaderboard.config import PRIVILEGED_ENTRIES, SCRIPTED_ENTRIES
 from benchmarks.leaderboard.flights import FlightResult
@@ -194,7 +195,7 @@ def entry_info(spec: str) -> dict[str, Any]:
         info["trained_on"] = meta.get("env_ids") or meta.get("env_id")
         experts = meta.get("warm_start_expert") or {}
         if not experts and meta.get("warm_start"):
-            experts = {meta.get("env_id"): meta["warm_start"]["expert"]}
+            experts = {meta.get("env_id"): expert_label(meta["warm_start"])}
         if experts:
             info["warm_start"] = experts
     elif spec.endswith(".zip"):

@@ -17,10 +17,9 @@
 # - 2 M PPO steps (with the anchor the evaluations were flat from 0.1 M to 3 M steps).
 # - a smaller step for a policy that starts good: learning rate 1e-4 falling linearly to 0,
 #   clip range 0.1, initial action noise exp(-2.3) = 0.1 (was 0.37).
-# On task 3 nmpc holds its altitude and lets Mach lag (E_max 68.6 ft, Mach error 0.173, above the
-# 0.145 the agents are asked for): its clone starts from a flight that misses the Mach target.
-# The task-3 entry is a study (the clones of three seeds, docs/guide/challenge_agents.md), not
-# shipped: the shipped families ppo-warm-challenge-sN fly task 3 with ppo-challenge3-sN.
+# On task 3 the leaderboard's nmpc holds its altitude and lets Mach lag (E_max 68.6 ft, Mach error
+# 0.173, above the 0.145 the agents are asked for), and so did its clones; task 3's expert is nmpc
+# with a Mach-first weighting (below).
 
 LuChallenge1-v0: &ppo-challenge-warm
   n_envs: 64
@@ -54,14 +53,29 @@ LuChallenge1-v0: &ppo-challenge-warm
     anchor_batches: 8
     anchor_weight: 1.0
 
+# Task 2: four rounds (115,200 labels) and 3 M PPO steps. With three rounds and 2 M steps one
+# seed of five ended at a Mach error of 0.0226 (asked: 0.02) and the five flew 9.5 x and 26 x
+# the bound from Table 1's -5 deg alpha and +5 deg theta starts; a pilot of seed 0 with four
+# rounds and 3 M steps flew 0.0145, and 16.4 and 10.4 ft from those starts (was 26.4 and 27.5).
 LuChallenge2-v0:
   <<: *ppo-challenge-warm
+  n_timesteps: !!float 3e6
   env_wrapper:
     - baselines.rl.wrappers.IncrementalAction
     - baselines.rl.wrappers.WideSpeedReward
     - baselines.rl.wrappers.EpisodeMetricsInfo
+  warm_start:
+    expert: nmpc
+    n_envs: 48
+    rounds: 4
+    epochs: 20
+    anchor_batches: 8
+    anchor_weight: 1.0
 
 # Task 3's episodes are 120 s (1,200 steps): 24 copies per round give the same 86,400 labels.
+# The expert is nmpc with Mach first: s_h 50 ft and s_V 2 ft/s (the leaderboard's nmpc: 5 ft and
+# 4 ft/s, which holds the altitude and lets Mach lag by 0.173). Nominal task 3, flown through the
+# incremental action: E_max 1,842 ft and Mach error 0.096 (the oracle: 2,196 ft, 0.0725).
 LuChallenge3-v0:
   <<: *ppo-challenge-warm
   env_wrapper:
@@ -70,6 +84,9 @@ LuChallenge3-v0:
     - baselines.rl.wrappers.EpisodeMetricsInfo
   warm_start:
     expert: nmpc
+    expert_kwargs:
+      sigma_altitude_ft: 50.0
+      sigma_velocity_fps: 2.0
     n_envs: 24
     rounds: 3
     epochs: 20
