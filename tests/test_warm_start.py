@@ -242,3 +242,17 @@ def test_warm_started_families_say_from_what_on_the_leaderboard():
     assert "warm_start" not in entry_info("ppo-challenge-s0")
     single = entry_info("ppo-warm-challenge2-s1")
     assert single["warm_start"] == {"LuChallenge2-v0": "nmpc"}
+
+
+def test_rounds_and_runs_share_no_start():
+    from baselines.rl.warm_start import round_reset_seed
+
+    n_envs = 48
+    starts = [
+        {round_reset_seed(seed, r) + i for i in range(n_envs)}
+        for seed in range(5)
+        for r in range(4)
+    ]
+    flat = [s for block in starts for s in block]
+    assert len(set(flat)) == len(flat)  # 20 blocks of 48 copies: 960 distinct reset seeds
+    assert round_reset_seed(0, 1) == round_reset_seed(0, 1)  # a function of (seed, round) alone

@@ -146,6 +146,15 @@ class WarmStartSpec:
             ) from exc
 
 
+def round_reset_seed(seed: int, r: int) -> int:
+    """The reset seed of round ``r``'s first env copy in a run with ``seed`` (copy ``i`` resets
+    with this ``+ i``, Gymnasium's convention): a 32-bit word of
+    ``numpy.random.SeedSequence((seed, 20_000, r))``, so neither two rounds of a run nor two runs
+    share a start (consecutive integers would: round ``r + 1``'s copy ``i`` would fly round
+    ``r``'s copy ``i + 1``)."""
+    return int(np.random.SeedSequence((int(seed), 20_000, int(r))).generate_state(1)[0])
+
+
 def _update_statistics(vecnorm: Any, rollout: Rollout, gamma: float) -> None:
     """VecNormalize's running statistics updated as its ``step_wait`` would have updated them
     over the rollout: the observations, and the discounted running return of the rewards."""
@@ -333,7 +342,8 @@ def warm_start(
         make_venv: Builds the demonstration env ``(n_envs, seed)``.
         env_id: The env id (the expert is built for it).
         spec: The warm start's settings.
-        seed: The run's seed (rollouts are seeded from ``seed + 20,000``).
+        seed: The run's seed (round ``r``'s copies reset from ``round_reset_seed(seed, r)``;
+            the expert-or-learner draws from ``seed + 20,000``).
         gain: The agent's incremental action gain.
         log: Where each round's line goes (``None``: nowhere).
 
@@ -362,7 +372,7 @@ def warm_start(
     rounds: list[dict[str, Any]] = []
     for r in range(spec.rounds):
         beta = float(spec.beta_decay**r)
-        venv = make_venv(spec.n_envs, seed + 20_000 + r)
+        venv = make_venv(spec.n_envs, round_reset_seed(seed, r))
         try:
             rollout = fly_labelled(venv, expert, None if r == 0 else learner, beta, rng, gain=gain)
         finally:
@@ -373,6 +383,7 @@ def warm_start(
         e_max = rollout.episode_e_max_ft
         row = {
             "round": r,
+            "reset_seed": round_reset_seed(seed, r),
             "beta": round(beta, 6),
             "env_steps": rollout.n_steps,
             "expert_share": round(float(rollout.expert_steps.mean()), 4),
