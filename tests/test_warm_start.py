@@ -238,10 +238,16 @@ def test_warm_started_families_say_from_what_on_the_leaderboard():
 
     warm = entry_info("ppo-warm-challenge-s0")
     assert warm["kind"] == "learned"
-    assert warm["warm_start"] == {f"LuChallenge{k}-v0": "nmpc" for k in (1, 2)}
+    mach_first = "nmpc (sigma_altitude_ft=50, sigma_velocity_fps=2)"
+    assert warm["warm_start"] == {
+        "LuChallenge1-v0": "nmpc",
+        "LuChallenge2-v0": "nmpc",
+        "LuChallenge3-v0": mach_first,
+    }
     assert "warm_start" not in entry_info("ppo-challenge-s0")
     single = entry_info("ppo-warm-challenge2-s1")
     assert single["warm_start"] == {"LuChallenge2-v0": "nmpc"}
+    assert entry_info("ppo-warm-challenge3-s1")["warm_start"] == {"LuChallenge3-v0": mach_first}
 
 
 def test_rounds_and_runs_share_no_start():
