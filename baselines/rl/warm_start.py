@@ -372,7 +372,8 @@ def warm_start(
     rounds: list[dict[str, Any]] = []
     for r in range(spec.rounds):
         beta = float(spec.beta_decay**r)
-        venv = make_venv(spec.n_envs, round_reset_seed(seed, r))
+        reset_seed = round_reset_seed(seed, r)
+        venv = make_venv(spec.n_envs, reset_seed)
         try:
             rollout = fly_labelled(venv, expert, None if r == 0 else learner, beta, rng, gain=gain)
         finally:
@@ -383,7 +384,7 @@ def warm_start(
         e_max = rollout.episode_e_max_ft
         row = {
             "round": r,
-            "reset_seed": round_reset_seed(seed, r),
+            "reset_seed": reset_seed,
             "beta": round(beta, 6),
             "env_steps": rollout.n_steps,
             "expert_share": round(float(rollout.expert_steps.mean()), 4),

@@ -6,9 +6,10 @@
 # minibatches of 1,024, 10 epochs, gamma 0.99, VecNormalize, incremental actions from trim,
 # control_dt_s 0.1 s, randomisation "paper", the env's reward plus WideSpeedReward on task 2 and
 # AccelerationReward on task 3) with:
-# - warm_start: before PPO's first step, three rounds (task 2: four) of 48 env copies flown to an episode end
-#   (86,400 labelled steps), nmpc labelling every step with the incremental action nearest its
-#   own (nmpc built without the env: it reads only the observation, as the agent does); round r
+# - warm_start: before PPO's first step, three rounds (task 2: four, below) of 48 env copies
+#   flown to an episode end (86,400 labelled steps), nmpc labelling every step with the
+#   incremental action nearest its own (nmpc built without the env: it reads only the
+#   observation, as the agent does); round r
 #   is flown by nmpc with probability 0.5^r per step and by the policy otherwise (DAgger), and
 #   after each round the policy's mean and value are fitted to everything so far (20 epochs);
 # - anchor_batches: 8 behaviour-cloning minibatches on those labels before each PPO rollout,
