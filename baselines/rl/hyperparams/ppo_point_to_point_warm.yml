@@ -5,8 +5,8 @@
 # ppo_point_to_point.yml's family, wrappers and reward (a new task of the suite's generator at
 # every reset, never one of the suite's; 16 copies in DummyVecEnv, 256 steps per rollout,
 # minibatches of 1,024, 10 epochs) with ppo_challenge_warm.yml's warm start:
-# - warm_start: three DAgger rounds of 32 copies flown to their first episode end (38,400
-#   labelled steps per round), labelled by the leaderboard's nmpc (s_h 5 ft, s_V 4 ft/s) built
+# - warm_start: three DAgger rounds of 32 copies, each flown until every copy has ended an episode
+#   (38,400 labelled steps per round, 115,200 in all), labelled by the leaderboard's nmpc (s_h 5 ft, s_V 4 ft/s) built
 #   without the env: it reads only the observation, as the agent does, and extrapolates the
 #   reference from it, which on these first-order references flies as the preview does. Round r is
 #   flown by nmpc with probability 0.5^r per step and by the policy otherwise; after each round the
