@@ -93,6 +93,15 @@ def test_a_labelled_rollout_flies_every_copy_to_an_episode_end_with_the_expert_m
     want = env_to_incremental_action(ro.observations, np.broadcast_to(expert.action, (t, 3, 2)))
     np.testing.assert_allclose(ro.labels, want)
     assert np.all(np.isfinite(ro.rewards)) and len(ro.episode_e_max_ft) >= 3
+    # the flown action is the label where the expert flew, the learner's elsewhere
+    np.testing.assert_array_equal(ro.actions[ro.expert_steps], ro.labels[ro.expert_steps])
+    np.testing.assert_array_equal(ro.actions[~ro.expert_steps], 0.0)
+    # the next observation is the following step's, except at an episode's end (its last one)
+    going = ro.dones[:-1] < 0.5
+    np.testing.assert_array_equal(ro.next_observations[:-1][going], ro.observations[1:][going])
+    ended = ro.dones > 0.5
+    assert not np.array_equal(ro.next_observations[ended], ro.observations[1:][ended[:-1]])
+    assert ro.timeouts.dtype == bool and not ro.timeouts[~ended].any()
     with pytest.raises(ValueError, match="learner"):
         fly_labelled(_venv(1), expert, None, 0.5, np.random.default_rng(1))
 
@@ -262,3 +271,97 @@ def test_rounds_and_runs_share_no_start():
     flat = [s for block in starts for s in block]
     assert len(set(flat)) == len(flat)  # 20 blocks of 48 copies: 960 distinct reset seeds
     assert round_reset_seed(0, 1) == round_reset_seed(0, 1)  # a function of (seed, round) alone
+
+
+def test_a_sac_run_starts_from_the_cloned_actor_critics_and_buffer(tmp_path):
+    """SAC's warm start: the actor fitted to the labels and its log standard deviation to the
+    setting, the target critics equal to the fitted critics, every labelled transition in the
+    replay buffer, and the cloned policy loads and flies the SB3 way."""
+    import gymnasium as gym
+    import torch
+    import yaml
+    from stable_baselines3 import SAC
+
+    from baselines.rl.config import TrainConfig
+    from baselines.rl.train import train
+    from baselines.sb3_loading import load_sb3_policy
+
+    hp = tmp_path / "sac_ws.yml"
+    hp.write_text(
+        yaml.safe_dump(
+            {
+                "LuChallenge1-v0": {
+                    "n_envs": 2, "policy": "MlpPolicy", "learning_starts": 0, "batch_size": 64,
+                    "buffer_size": 50_000, "train_freq": 1, "gradient_steps": 1,
+                    "normalize": "{'norm_obs': True, 'norm_reward': False}",
+                    "env_kwargs": {"control_dt_s": 0.1, "randomisation": "paper"},
+                    "env_wrapper": ["baselines.rl.wrappers.IncrementalAction",
+                                    "baselines.rl.wrappers.EpisodeMetricsInfo"],
+                    "warm_start": {"expert": "lu1", "n_envs": 3, "rounds": 2, "epochs": 30,
+                                   "anchor_batches": 1, "log_std": -2.3},
+                }
+            }
+        )
+    )  # fmt: skip
+    cfg = TrainConfig(
+        algo="sac", env_id="LuChallenge1-v0", hyperparams_file=str(hp), total_timesteps=32, seed=0,
+        out_dir=str(tmp_path / "runs"), vectorization="native", eval_freq=0, progress_bar=False,
+        tensorboard=False, checkpoint_freq=0,
+    )  # fmt: skip
+    result = train(cfg)
+    record = result.metadata["warm_start"]
+    assert [r["round"] for r in record["rounds"]] == [0, 1]
+    for r in record["rounds"]:
+        assert r["action_mse"] < 0.5 * r["action_mse_before"]
+    # every transition in the buffer, n_envs (2) rows at a time
+    assert record["replay_buffer_transitions"] == (record["labels"] // 2) * 2 > 0
+    warm = SAC.load(result.run_dir / "warm_start_model.zip", device="cpu")
+    critic, target = warm.policy.critic.state_dict(), warm.policy.critic_target.state_dict()
+    assert all(torch.equal(critic[k], target[k]) for k in critic)
+    with np.load(result.run_dir / "warm_start_labels.npz") as labels:
+        obs = torch.as_tensor(labels["observations"][:500])
+    with open(result.run_dir / "warm_start_model_vecnormalize.pkl", "rb") as f:
+        import pickle
+
+        vecnorm = pickle.load(f)
+    obs = torch.as_tensor(vecnorm.normalize_obs(obs.numpy()), dtype=torch.float32)
+    with torch.no_grad():
+        _, log_std, _ = warm.policy.actor.get_action_dist_params(obs)
+    assert abs(float(log_std.mean()) + 2.3) < 0.3  # fitted from about 0 at initialisation
+    policy = load_sb3_policy(str(result.run_dir / "model.zip"))
+    env = gym.make("LuChallenge1-v0", control_dt_s=0.1)
+    obs_np, _ = env.reset(seed=0)
+    done = False
+    while not done:
+        action, _ = policy.predict(obs_np, deterministic=True)
+        obs_np, _, terminated, truncated, _ = env.step(action)
+        assert np.all(np.isfinite(obs_np))
+        done = terminated or truncated
+
+
+def test_the_sac_anchor_pulls_the_actor_alone_to_the_labels():
+    from stable_baselines3 import SAC
+    from stable_baselines3.common.logger import configure
+
+    from baselines.rl.warm_start import DemonstrationAnchor, Labels
+
+    venv = _venv(2)
+    model = SAC("MlpPolicy", venv, learning_starts=0, buffer_size=1000, seed=0)
+    model.set_logger(configure(None, []))
+    rng = np.random.default_rng(0)
+    obs = rng.normal(size=(256, OBS_DIM)).astype(np.float32)
+    labels = Labels(obs, np.full((256, 2), 0.5, np.float32))
+    anchor = DemonstrationAnchor(labels, batches=20, batch_size=64, learning_rate=1e-3,
+                                 weight=1.0, seed=0)  # fmt: skip
+    anchor.init_callback(model)
+    anchor.on_training_start({}, {})
+    critic_before = [p.detach().clone() for p in model.policy.critic.parameters()]
+    anchor.on_rollout_start()
+    first = anchor.last_mse
+    for _ in range(5):
+        anchor.on_rollout_start()
+    assert anchor.last_mse < 0.2 * first
+    # the anchor moves the actor alone
+    for p, q in zip(model.policy.critic.parameters(), critic_before, strict=True):
+        assert np.array_equal(p.detach().numpy(), q.numpy())
+    venv.close()

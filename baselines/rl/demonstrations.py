@@ -42,6 +42,11 @@ class Rollout:
             return is known).
         expert_steps: ``(T, N)`` the step was flown with the expert's action.
         episode_e_max_ft: E_max of each episode that ended, in the order they ended.
+        actions: ``(T, N, 2)`` the incremental action each copy was stepped with (the label where
+            the expert flew, the learner's action elsewhere).
+        next_observations: ``(T, N, 40)`` the observation the step led to (at an episode's end
+            the episode's last one, not the new episode's first).
+        timeouts: ``(T, N)`` the step ended its episode by the time limit, not by a termination.
     """
 
     observations: np.ndarray
@@ -51,6 +56,9 @@ class Rollout:
     complete: np.ndarray
     expert_steps: np.ndarray
     episode_e_max_ft: list[float]
+    actions: np.ndarray | None = None
+    next_observations: np.ndarray | None = None
+    timeouts: np.ndarray | None = None
 
     @property
     def n_steps(self) -> int:
@@ -111,7 +119,8 @@ def fly_labelled(
     n = obs.shape[0]
     starts = np.ones(n, dtype=bool)
     ended = np.zeros(n, dtype=bool)
-    record: dict[str, list[np.ndarray]] = {k: [] for k in ("obs", "lab", "rew", "done", "exp")}
+    keys = ("obs", "lab", "rew", "done", "exp", "act", "next", "timeout")
+    record: dict[str, list[np.ndarray]] = {k: [] for k in keys}
     e_max: list[float] = []
     for _ in range(max_steps):
         u_star, _ = expert.predict(obs, episode_start=starts, deterministic=True)
@@ -122,12 +131,18 @@ def fly_labelled(
             assert learner is not None
             action = np.where(by_expert[:, None], label, np.asarray(learner(obs), np.float32))
         next_obs, rewards, dones, infos = venv.step(action)
+        last_obs = np.array(next_obs, dtype=np.float32)
+        timeout = np.zeros(n, dtype=bool)
         for i in np.flatnonzero(dones):
             metrics = infos[i].get("episode_metrics")
             if metrics is not None:
                 e_max.append(float(metrics["E_max_ft"]))
+            if infos[i].get("terminal_observation") is not None:
+                last_obs[i] = infos[i]["terminal_observation"]
+            timeout[i] = bool(infos[i].get("TimeLimit.truncated", False))
         for key, value in (("obs", obs), ("lab", label), ("rew", rewards), ("done", dones),
-                           ("exp", by_expert)):  # fmt: skip
+                           ("exp", by_expert), ("act", action), ("next", last_obs),
+                           ("timeout", timeout)):  # fmt: skip
             record[key].append(np.array(value))
         obs = np.asarray(next_obs)
         starts = np.asarray(dones, dtype=bool)
@@ -143,4 +158,7 @@ def fly_labelled(
         complete=_complete_mask(dones_arr > 0.5),
         expert_steps=np.stack(record["exp"]),
         episode_e_max_ft=e_max,
+        actions=np.stack(record["act"]).astype(np.float32),
+        next_observations=np.stack(record["next"]).astype(np.float32),
+        timeouts=np.stack(record["timeout"]),
     )

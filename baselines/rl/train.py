@@ -154,8 +154,8 @@ def load_entry(cfg: TrainConfig) -> ZooEntry:
         )
     zoo.algo_kwargs = check_algo_kwargs(cfg.algo, algo_class(cfg.algo), zoo.algo_kwargs)
     if zoo.warm_start is not None:
-        if cfg.algo != "ppo":
-            raise ValueError(f"warm_start is for PPO (an actor-critic policy); not {cfg.algo}")
+        if cfg.algo not in ("ppo", "sac"):
+            raise ValueError(f"warm_start is for PPO and SAC; not {cfg.algo}")
         WarmStartSpec.parse(zoo.warm_start)
     return zoo
 

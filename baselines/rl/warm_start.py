@@ -1,4 +1,4 @@
-"""A behaviour-cloning warm start of a PPO agent from a scripted expert's flights (DAgger).
+"""A behaviour-cloning warm start of a PPO or SAC agent from a scripted expert's flights (DAgger).
 
 Before PPO takes its first step, ``warm_start`` flies ``rounds`` labelled rollouts of the training
 stack (``baselines.rl.demonstrations.fly_labelled``), round ``r`` with the expert flying each step
@@ -22,6 +22,25 @@ over random batches of the labels, the observations normalised with the statisti
 moment (a behaviour-cloning term beside PPO's, as in DAPG, Rajeswaran et al. 2018, whose weight
 here does not decay). Without it PPO drifts from the cloned policy within the first 0.5 M steps
 and its nominal flights get worse (``docs/guide/challenge_agents.md``).
+
+SAC (an actor and two Q critics) is fitted the same way with its own parts in place of the
+policy's mean and value: its deterministic action ``tanh(mu(o'))`` to the label (in the policy's
+``[-1, 1]`` action units), each critic ``Q_j(o', a)`` at the action ``a`` the step was flown with
+to the same discounted return ``G`` (the return of the flights that were flown, expert's and
+learner's mixed, as a first estimate of the soft Q of a policy near the expert's), the target
+critics copied from the critics after each fit, and, with ``log_std`` set, the actor's log
+standard deviation to ``log_std`` (SAC's actor outputs it per state, so the recipe's
+``log_std_init`` does not reach it):
+
+    + mean_i (log sigma(o'_i) - log_std)^2.
+
+Every transition of the rollouts also goes into SAC's replay buffer, raw as SAC stores its own
+(the next observation at an episode's end is its last one; a time-limit end is marked as one), so
+SAC's first updates sample the expert's flights, and its ``learning_starts`` can be 0 (SB3 flies
+uniformly random actions before it). The anchor acts on the actor alone, before each of SAC's
+rollouts (``train_freq`` vector steps) with its own Adam optimiser, so what weighs it against SAC's
+actor updates is its step count and step size (``anchor_batches`` per rollout at
+``learning_rate``, against ``gradient_steps`` at SAC's), not the scale of either loss.
 
 The expert's env steps are not PPO's: the run's metadata records them apart (``warm_start`` in
 ``model.json``: rounds, env steps, wall time, the fit's errors), and ``warm_start_model.zip``
@@ -73,6 +92,8 @@ class WarmStartSpec:
         value_weight: ``c_V``, the weight of the value term.
         anchor_batches: Behaviour-cloning batches before each PPO rollout (0: none).
         anchor_weight: The weight of that term.
+        log_std: SAC only: the log standard deviation the actor is fitted to (``None``: left as
+            initialised).
     """
 
     expert: str = "nmpc"
@@ -86,6 +107,7 @@ class WarmStartSpec:
     value_weight: float = 1.0
     anchor_batches: int = 0
     anchor_weight: float = 1.0
+    log_std: float | None = None
 
     @classmethod
     def parse(cls, value: Any) -> WarmStartSpec:
@@ -116,6 +138,10 @@ class WarmStartSpec:
             v = getattr(self, name)
             if not isinstance(v, (int, float)) or not (lo <= v <= hi) or not np.isfinite(v):
                 raise ValueError(f"warm_start.{name} must be a number in [{lo}, {hi}]; got {v!r}")
+        ls = self.log_std
+        if ls is not None and (isinstance(ls, bool) or not isinstance(ls, (int, float))
+                               or not (-20.0 <= ls <= 2.0)):  # fmt: skip
+            raise ValueError(f"warm_start.log_std must be a number in [-20, 2] or null; got {ls!r}")
         if not isinstance(self.expert, str) or not self.expert:
             raise ValueError(f"warm_start.expert must be a policy name; got {self.expert!r}")
         kwargs = self.expert_kwargs
@@ -183,6 +209,49 @@ def _reward_scale(vecnorm: Any) -> Callable[[np.ndarray], np.ndarray]:
     return lambda r: np.asarray(vecnorm.normalize_reward(np.asarray(r)), dtype=np.float64)
 
 
+def _is_sac(policy: Any) -> bool:
+    from stable_baselines3.sac.policies import SACPolicy
+
+    return isinstance(policy, SACPolicy)
+
+
+def check_policy(model: Any) -> None:
+    """Raise ``ValueError`` unless ``model``'s policy is one the warm start fits: an actor-critic
+    with a Gaussian policy (PPO, A2C) or SAC's actor and critics."""
+    from stable_baselines3.common.policies import ActorCriticPolicy
+
+    if not (isinstance(model.policy, ActorCriticPolicy) or _is_sac(model.policy)):
+        raise ValueError(
+            f"warm_start needs an actor-critic policy (PPO) or SAC's; {type(model).__name__} has "
+            f"{type(model.policy).__name__}"
+        )
+
+
+def mean_action(policy: Any, obs: Any) -> Any:
+    """The policy's deterministic action as a tensor, in the units its labels are fitted in:
+    PPO's Gaussian mean (the env's action), SAC's squashed mean ``tanh(mu)`` (the action space
+    scaled to ``[-1, 1]``)."""
+    if _is_sac(policy):
+        return policy.actor(obs, deterministic=True)
+    return policy.get_distribution(obs).distribution.mean
+
+
+def policy_units(policy: Any, actions: np.ndarray) -> np.ndarray:
+    """Env actions in the units of ``mean_action`` (SAC's ``scale_action``; PPO's are the env's)."""
+    if _is_sac(policy):
+        return np.asarray(policy.scale_action(np.asarray(actions)), dtype=np.float32)
+    return np.asarray(actions, dtype=np.float32)
+
+
+def actor_parameters(policy: Any) -> list[Any]:
+    """The parameters the anchor moves: the actor's (PPO: every one but the log standard
+    deviation and the value's)."""
+    if _is_sac(policy):
+        return list(policy.actor.parameters())
+    return [p for name, p in policy.named_parameters()
+            if name != "log_std" and "value" not in name]  # fmt: skip
+
+
 def fit_policy(
     policy: Any,
     rollouts: list[Rollout],
@@ -191,24 +260,30 @@ def fit_policy(
     spec: WarmStartSpec,
     rng: np.random.Generator,
 ) -> dict[str, float]:
-    """Fit an SB3 ``ActorCriticPolicy`` to the labels and returns of ``rollouts`` (the module's
-    loss) for ``spec.epochs`` passes: the mean action error before the fit, and the last pass's
-    mean action and value errors."""
+    """Fit an SB3 ``ActorCriticPolicy`` or ``SACPolicy`` to the labels and returns of
+    ``rollouts`` (the module's loss) for ``spec.epochs`` passes: the mean action error before the
+    fit, and the last pass's mean action and value errors (SAC: the mean over its critics)."""
     import torch
 
+    sac = _is_sac(policy)
     norm = _normaliser(vecnorm)
     scale = _reward_scale(vecnorm)
     every = Labels.of(rollouts)
-    obs, labels = norm(every.observations), every.actions
+    obs, labels = norm(every.observations), policy_units(policy, every.actions)
     returns = np.concatenate([r.returns(gamma, scale).reshape(-1) for r in rollouts])
     complete = np.concatenate([r.complete.reshape(-1) for r in rollouts]).astype(np.float32)
     device = policy.device
     to = lambda a: torch.as_tensor(a, dtype=torch.float32, device=device)  # noqa: E731
     obs_t, lab_t, ret_t, mask_t = to(obs), to(labels), to(returns), to(complete)
-    params = [p for name, p in policy.named_parameters() if name != "log_std"]
+    if sac:
+        flown = np.concatenate([_flown(r).reshape(-1, 2) for r in rollouts])
+        act_t = to(policy_units(policy, flown))
+        params = list(policy.actor.parameters()) + list(policy.critic.parameters())
+    else:
+        params = [p for name, p in policy.named_parameters() if name != "log_std"]
     optimiser = torch.optim.Adam(params, lr=spec.learning_rate)
     with torch.no_grad():
-        before = float(((policy.get_distribution(obs_t).distribution.mean - lab_t) ** 2).mean())
+        before = float(((mean_action(policy, obs_t) - lab_t) ** 2).mean())
     policy.set_training_mode(True)
     n = obs.shape[0]
     action_err = value_err = float("nan")
@@ -218,11 +293,21 @@ def fit_policy(
         for start in range(0, n, spec.batch_size):
             idx = order[start : start + spec.batch_size]
             o, m = obs_t[idx], mask_t[idx]
-            mean = policy.get_distribution(o).distribution.mean
-            action_loss = ((mean - lab_t[idx]) ** 2).mean()
-            value = policy.predict_values(o).flatten()
-            value_loss = (((value - ret_t[idx]) ** 2) * m).sum() / m.sum().clamp(min=1.0)
-            loss = action_loss + spec.value_weight * value_loss
+            if sac:
+                mu, log_std, _ = policy.actor.get_action_dist_params(o)
+                action_loss = ((torch.tanh(mu) - lab_t[idx]) ** 2).mean()
+                values = policy.critic(o, act_t[idx])
+                errors = [(((q.flatten() - ret_t[idx]) ** 2) * m).sum() for q in values]
+                value_loss = sum(errors) / (len(values) * m.sum().clamp(min=1.0))
+                loss = action_loss + spec.value_weight * value_loss
+                if spec.log_std is not None:
+                    loss = loss + ((log_std - float(spec.log_std)) ** 2).mean()
+            else:
+                mean = policy.get_distribution(o).distribution.mean
+                action_loss = ((mean - lab_t[idx]) ** 2).mean()
+                value = policy.predict_values(o).flatten()
+                value_loss = (((value - ret_t[idx]) ** 2) * m).sum() / m.sum().clamp(min=1.0)
+                loss = action_loss + spec.value_weight * value_loss
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()
@@ -230,12 +315,50 @@ def fit_policy(
             sums += (action_loss.item() * len(idx), value_loss.item() * weight, weight)
         action_err = sums[0] / n
         value_err = sums[1] / max(sums[2], 1.0)
+    if sac:
+        policy.critic_target.load_state_dict(policy.critic.state_dict())
     policy.set_training_mode(False)
     return {
         "action_mse_before": round(before, 6),
         "action_mse": round(action_err, 6),
         "value_mse": round(value_err, 6),
     }
+
+
+def _flown(rollout: Rollout) -> np.ndarray:
+    """``(T, N, 2)``: the actions the rollout's steps were flown with (a rollout recorded without
+    them was flown by the expert alone, with its labels)."""
+    return rollout.labels if rollout.actions is None else rollout.actions
+
+
+def fill_replay_buffer(model: Any, rollouts: list[Rollout]) -> int:
+    """Add every transition of ``rollouts`` to ``model``'s replay buffer as SB3's off-policy
+    algorithms store their own (raw observations and rewards, actions in ``[-1, 1]``, a
+    time-limit end marked ``TimeLimit.truncated``), ``n_envs`` rows at a time; the number added
+    (a remainder of fewer than ``n_envs`` is left out). A model without one: 0."""
+    buffer = getattr(model, "replay_buffer", None)
+    if buffer is None:
+        return 0
+    dim = rollouts[0].observations.shape[-1]
+    obs = np.concatenate([r.observations.reshape(-1, dim) for r in rollouts])
+    nxt = np.concatenate(
+        [(r.observations if r.next_observations is None else r.next_observations).reshape(-1, dim)
+         for r in rollouts]
+    )  # fmt: skip
+    act = policy_units(model.policy, np.concatenate([_flown(r).reshape(-1, 2) for r in rollouts]))
+    rew = np.concatenate([r.rewards.reshape(-1) for r in rollouts]).astype(np.float32)
+    done = np.concatenate([r.dones.reshape(-1) for r in rollouts]).astype(np.float32)
+    timeout = np.concatenate(
+        [(np.zeros(r.dones.shape, bool) if r.timeouts is None else r.timeouts).reshape(-1)
+         for r in rollouts]
+    )  # fmt: skip
+    k = int(buffer.n_envs)
+    added = (len(rew) // k) * k
+    for s in range(0, added, k):
+        infos = [{"TimeLimit.truncated": bool(t)} for t in timeout[s : s + k]]
+        buffer.add(obs[s : s + k], nxt[s : s + k], act[s : s + k], rew[s : s + k],
+                   done[s : s + k], infos)  # fmt: skip
+    return added
 
 
 @dataclass
@@ -296,8 +419,7 @@ class DemonstrationAnchor(BaseCallback):
     def _on_training_start(self) -> None:
         import torch
 
-        params = [p for name, p in self.model.policy.named_parameters()
-                  if name != "log_std" and "value" not in name]  # fmt: skip
+        params = actor_parameters(self.model.policy)
         self._optimiser = torch.optim.Adam(params, lr=self.learning_rate)
 
     def _on_rollout_start(self) -> None:
@@ -311,8 +433,10 @@ class DemonstrationAnchor(BaseCallback):
         for _ in range(self.batches):
             idx = self.rng.integers(0, len(self.labels.actions), self.batch_size)
             obs = torch.as_tensor(norm(self.labels.observations[idx]), device=policy.device)
-            target = torch.as_tensor(self.labels.actions[idx], device=policy.device)
-            mse = ((policy.get_distribution(obs).distribution.mean - target) ** 2).mean()
+            target = torch.as_tensor(
+                policy_units(policy, self.labels.actions[idx]), device=policy.device
+            )
+            mse = ((mean_action(policy, obs) - target) ** 2).mean()
             self._optimiser.zero_grad()
             (self.weight * mse).backward()
             self._optimiser.step()
@@ -338,7 +462,8 @@ def warm_start(
     (the module docstring); the summary for the run's metadata, and the labels.
 
     Args:
-        model: A PPO model (an ``ActorCriticPolicy``), its env normalised or not.
+        model: A PPO or SAC model, its env normalised or not (SAC's replay buffer gets every
+            transition flown).
         make_venv: Builds the demonstration env ``(n_envs, seed)``.
         env_id: The env id (the expert is built for it).
         spec: The warm start's settings.
@@ -348,15 +473,10 @@ def warm_start(
         log: Where each round's line goes (``None``: nowhere).
 
     Raises:
-        ValueError: A model that is not an actor-critic with a Gaussian policy (PPO, A2C).
+        ValueError: A model that is neither an actor-critic with a Gaussian policy (PPO, A2C)
+            nor SAC.
     """
-    from stable_baselines3.common.policies import ActorCriticPolicy
-
-    if not isinstance(model.policy, ActorCriticPolicy):
-        raise ValueError(
-            f"warm_start needs an actor-critic policy (PPO); {type(model).__name__} has "
-            f"{type(model.policy).__name__}"
-        )
+    check_policy(model)
     t0 = time.perf_counter()
     vecnorm = model.get_vec_normalize_env()
     gamma = float(getattr(model, "gamma", 0.99))
@@ -400,8 +520,10 @@ def warm_start(
                 f"{row['median_E_max_ft']} ft, action MSE {errors['action_mse']:.4f}, value MSE "
                 f"{errors['value_mse']:.4f} ({row['elapsed_s']} s)"
             )
+    buffered = fill_replay_buffer(model, rollouts)
     record = {
         **asdict(spec),
+        **({"replay_buffer_transitions": buffered} if hasattr(model, "replay_buffer") else {}),
         "labels": int(sum(r.n_steps for r in rollouts)),
         "env_steps": int(sum(r.n_steps for r in rollouts)),
         "wall_time_s": round(time.perf_counter() - t0, 1),
