@@ -17,11 +17,11 @@
 # clone's squashed actions (the labels often at +-1) have less entropy than that.
 # anchor_batches: 2 behaviour-cloning minibatches of 1,024 labels, at 1e-3, before each of SAC's
 # rollouts (one step of the copies): two for SAC's two actor updates.
-# Budget: 0.3 M environment steps per seed (PPO's is 2 M), five seeds.
+# Budget: 0.5 M environment steps per seed (a quarter of PPO's 2 M), five seeds.
 
 LuPointToPoint-v0:
   n_envs: 16
-  n_timesteps: !!float 3e5
+  n_timesteps: !!float 5e5
   policy: MlpPolicy
   learning_rate: !!float 1e-4
   buffer_size: 1000000
