@@ -27,6 +27,32 @@ def _obs_with_previous(prev: np.ndarray) -> np.ndarray:
     return obs
 
 
+#: A tiny run's environment side: one Challenge task, incremental actions, its metrics.
+_TINY_ENV = {
+    "env_kwargs": {"control_dt_s": 0.1, "randomisation": "paper"},
+    "env_wrapper": ["baselines.rl.wrappers.IncrementalAction",
+                    "baselines.rl.wrappers.EpisodeMetricsInfo"],
+}  # fmt: skip
+
+
+def _tiny_run(tmp_path, algo, entry, timesteps):
+    """Train ``algo`` on ``LuChallenge1-v0`` with ``entry`` (plus ``_TINY_ENV``) for
+    ``timesteps`` steps, natively vectorised, with no evaluation or checkpoints."""
+    import yaml
+
+    from baselines.rl.config import TrainConfig
+    from baselines.rl.train import train
+
+    hp = tmp_path / f"{algo}_ws.yml"
+    hp.write_text(yaml.safe_dump({"LuChallenge1-v0": {**entry, **_TINY_ENV}}))
+    cfg = TrainConfig(
+        algo=algo, env_id="LuChallenge1-v0", hyperparams_file=str(hp), total_timesteps=timesteps,
+        seed=0, out_dir=str(tmp_path / "runs"), vectorization="native", eval_freq=0,
+        progress_bar=False, tensorboard=False, checkpoint_freq=0,
+    )  # fmt: skip
+    return train(cfg)
+
+
 def test_incremental_label_inverts_the_action_map_and_cuts_larger_moves():
     rng = np.random.default_rng(0)
     prev = rng.uniform(-1, 1, (200, 2)).astype(np.float32)
@@ -114,6 +140,8 @@ def test_a_labelled_rollout_flies_every_copy_to_an_episode_end_with_the_expert_m
         {"epochs": 2.5},
         {"expert": ""},
         {"colour": 1},
+        {"log_std": 5.0},
+        {"log_std": "low"},
         {"expert_kwargs": [("sigma_altitude_ft", 50.0)]},
         {"expert_kwargs": {"sigma_altitude_ft": 50.0}, "expert": "my_module:Policy"},
     ],
@@ -145,35 +173,13 @@ def test_a_run_with_a_warm_start_starts_from_the_cloned_policy(tmp_path):
     """A tiny run: the warm start fits the policy to the expert's labels (its action error falls
     from round to round's data), records itself in model.json, and leaves a policy that loads and
     flies the way the shipped agents do."""
-    import gymnasium as gym
-    import yaml
-
-    from baselines.rl.config import TrainConfig
-    from baselines.rl.train import train
-    from baselines.sb3_loading import load_sb3_policy
-
-    hp = tmp_path / "ws.yml"
-    hp.write_text(
-        yaml.safe_dump(
-            {
-                "LuChallenge1-v0": {
-                    "n_envs": 2, "policy": "MlpPolicy", "n_steps": 64, "batch_size": 64,
-                    "n_epochs": 1, "normalize": "{'norm_obs': True, 'norm_reward': True}",
-                    "env_kwargs": {"control_dt_s": 0.1, "randomisation": "paper"},
-                    "env_wrapper": ["baselines.rl.wrappers.IncrementalAction",
-                                    "baselines.rl.wrappers.EpisodeMetricsInfo"],
-                    "warm_start": {"expert": "lu1", "n_envs": 4, "rounds": 2, "epochs": 30,
-                                   "anchor_batches": 2},
-                }
-            }
-        )
-    )  # fmt: skip
-    cfg = TrainConfig(
-        algo="ppo", env_id="LuChallenge1-v0", hyperparams_file=str(hp), total_timesteps=128, seed=0,
-        out_dir=str(tmp_path / "runs"), vectorization="native", eval_freq=0, progress_bar=False,
-        tensorboard=False, checkpoint_freq=0,
-    )  # fmt: skip
-    result = train(cfg)
+    entry = {
+        "n_envs": 2, "policy": "MlpPolicy", "n_steps": 64, "batch_size": 64, "n_epochs": 1,
+        "normalize": "{'norm_obs': True, 'norm_reward': True}",
+        "warm_start": {"expert": "lu1", "n_envs": 4, "rounds": 2, "epochs": 30,
+                       "anchor_batches": 2},
+    }  # fmt: skip
+    result = _tiny_run(tmp_path, "ppo", entry, 128)
     record = result.metadata["warm_start"]
     assert record["expert"] == "lu1" and [r["round"] for r in record["rounds"]] == [0, 1]
     assert record["rounds"][0]["expert_share"] == 1.0 and record["rounds"][1]["beta"] == 0.5
@@ -186,7 +192,15 @@ def test_a_run_with_a_warm_start_starts_from_the_cloned_policy(tmp_path):
     saved = json.loads((result.run_dir / "warm_start.json").read_text())
     assert saved == json.loads(json.dumps(record))
     # the cloned policy loads the SB3 way and flies an episode to its end
-    policy = load_sb3_policy(str(result.run_dir / "warm_start_model.zip"))
+    _flies_to_an_episode_end(result.run_dir / "warm_start_model.zip")
+
+
+def _flies_to_an_episode_end(path):
+    import gymnasium as gym
+
+    from baselines.sb3_loading import load_sb3_policy
+
+    policy = load_sb3_policy(str(path))
     env = gym.make("LuChallenge1-v0", control_dt_s=0.1)
     obs, _ = env.reset(seed=0)
     done = False
@@ -197,15 +211,20 @@ def test_a_run_with_a_warm_start_starts_from_the_cloned_policy(tmp_path):
         done = terminated or truncated
 
 
-def test_the_anchor_pulls_the_policy_toward_the_labels_before_each_rollout():
-    from stable_baselines3 import PPO
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_the_anchor_pulls_the_actor_alone_toward_the_labels_before_each_rollout(algo):
+    from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.logger import configure
 
     from baselines.rl.warm_start import DemonstrationAnchor, Labels
 
     venv = _venv(2)
-    from stable_baselines3.common.logger import configure
-
-    model = PPO("MlpPolicy", venv, n_steps=16, batch_size=16, seed=0)
+    if algo == "ppo":
+        model = PPO("MlpPolicy", venv, n_steps=16, batch_size=16, seed=0)
+        critic = [p for name, p in model.policy.named_parameters() if "value" in name]
+    else:
+        model = SAC("MlpPolicy", venv, learning_starts=0, buffer_size=1000, seed=0)
+        critic = list(model.policy.critic.parameters())
     model.set_logger(configure(None, []))
     rng = np.random.default_rng(0)
     obs = rng.normal(size=(256, OBS_DIM)).astype(np.float32)
@@ -214,11 +233,14 @@ def test_the_anchor_pulls_the_policy_toward_the_labels_before_each_rollout():
                                  weight=1.0, seed=0)  # fmt: skip
     anchor.init_callback(model)
     anchor.on_training_start({}, {})
+    critic_before = [p.detach().clone() for p in critic]
     anchor.on_rollout_start()
     first = anchor.last_mse
     for _ in range(5):
         anchor.on_rollout_start()
     assert anchor.last_mse < 0.2 * first
+    for p, q in zip(critic, critic_before, strict=True):  # the value side is left alone
+        assert np.array_equal(p.detach().numpy(), q.numpy())
     venv.close()
 
 
@@ -277,38 +299,17 @@ def test_a_sac_run_starts_from_the_cloned_actor_critics_and_buffer(tmp_path):
     """SAC's warm start: the actor fitted to the labels and its log standard deviation to the
     setting, the target critics equal to the fitted critics, every labelled transition in the
     replay buffer, and the cloned policy loads and flies the SB3 way."""
-    import gymnasium as gym
     import torch
-    import yaml
     from stable_baselines3 import SAC
 
-    from baselines.rl.config import TrainConfig
-    from baselines.rl.train import train
-    from baselines.sb3_loading import load_sb3_policy
-
-    hp = tmp_path / "sac_ws.yml"
-    hp.write_text(
-        yaml.safe_dump(
-            {
-                "LuChallenge1-v0": {
-                    "n_envs": 2, "policy": "MlpPolicy", "learning_starts": 0, "batch_size": 64,
-                    "buffer_size": 50_000, "train_freq": 1, "gradient_steps": 1,
-                    "normalize": "{'norm_obs': True, 'norm_reward': False}",
-                    "env_kwargs": {"control_dt_s": 0.1, "randomisation": "paper"},
-                    "env_wrapper": ["baselines.rl.wrappers.IncrementalAction",
-                                    "baselines.rl.wrappers.EpisodeMetricsInfo"],
-                    "warm_start": {"expert": "lu1", "n_envs": 3, "rounds": 2, "epochs": 30,
-                                   "anchor_batches": 1, "log_std": -2.3},
-                }
-            }
-        )
-    )  # fmt: skip
-    cfg = TrainConfig(
-        algo="sac", env_id="LuChallenge1-v0", hyperparams_file=str(hp), total_timesteps=32, seed=0,
-        out_dir=str(tmp_path / "runs"), vectorization="native", eval_freq=0, progress_bar=False,
-        tensorboard=False, checkpoint_freq=0,
-    )  # fmt: skip
-    result = train(cfg)
+    entry = {
+        "n_envs": 2, "policy": "MlpPolicy", "learning_starts": 0, "batch_size": 64,
+        "buffer_size": 50_000, "train_freq": 1, "gradient_steps": 1,
+        "normalize": "{'norm_obs': True, 'norm_reward': False}",
+        "warm_start": {"expert": "lu1", "n_envs": 3, "rounds": 2, "epochs": 30,
+                       "anchor_batches": 1, "log_std": -2.3},
+    }  # fmt: skip
+    result = _tiny_run(tmp_path, "sac", entry, 32)
     record = result.metadata["warm_start"]
     assert [r["round"] for r in record["rounds"]] == [0, 1]
     for r in record["rounds"]:
@@ -328,40 +329,24 @@ def test_a_sac_run_starts_from_the_cloned_actor_critics_and_buffer(tmp_path):
     with torch.no_grad():
         _, log_std, _ = warm.policy.actor.get_action_dist_params(obs)
     assert abs(float(log_std.mean()) + 2.3) < 0.3  # fitted from about 0 at initialisation
-    policy = load_sb3_policy(str(result.run_dir / "model.zip"))
-    env = gym.make("LuChallenge1-v0", control_dt_s=0.1)
-    obs_np, _ = env.reset(seed=0)
-    done = False
-    while not done:
-        action, _ = policy.predict(obs_np, deterministic=True)
-        obs_np, _, terminated, truncated, _ = env.step(action)
-        assert np.all(np.isfinite(obs_np))
-        done = terminated or truncated
+    _flies_to_an_episode_end(result.run_dir / "model.zip")
 
 
-def test_the_sac_anchor_pulls_the_actor_alone_to_the_labels():
-    from stable_baselines3 import SAC
-    from stable_baselines3.common.logger import configure
+def test_a_warm_start_for_an_algorithm_it_cannot_fit_is_refused_before_any_work(tmp_path):
+    import yaml
 
-    from baselines.rl.warm_start import DemonstrationAnchor, Labels
+    from baselines.rl.config import TrainConfig
+    from baselines.rl.train import load_entry
 
-    venv = _venv(2)
-    model = SAC("MlpPolicy", venv, learning_starts=0, buffer_size=1000, seed=0)
-    model.set_logger(configure(None, []))
-    rng = np.random.default_rng(0)
-    obs = rng.normal(size=(256, OBS_DIM)).astype(np.float32)
-    labels = Labels(obs, np.full((256, 2), 0.5, np.float32))
-    anchor = DemonstrationAnchor(labels, batches=20, batch_size=64, learning_rate=1e-3,
-                                 weight=1.0, seed=0)  # fmt: skip
-    anchor.init_callback(model)
-    anchor.on_training_start({}, {})
-    critic_before = [p.detach().clone() for p in model.policy.critic.parameters()]
-    anchor.on_rollout_start()
-    first = anchor.last_mse
-    for _ in range(5):
-        anchor.on_rollout_start()
-    assert anchor.last_mse < 0.2 * first
-    # the anchor moves the actor alone
-    for p, q in zip(model.policy.critic.parameters(), critic_before, strict=True):
-        assert np.array_equal(p.detach().numpy(), q.numpy())
-    venv.close()
+    hp = tmp_path / "td3_ws.yml"
+    hp.write_text(
+        yaml.safe_dump(
+            {"LuChallenge1-v0": {"n_envs": 1, "n_timesteps": 64, "policy": "MlpPolicy",
+                                 "warm_start": {"expert": "lu1"}}}
+        )
+    )  # fmt: skip
+    cfg = TrainConfig(algo="td3", env_id="LuChallenge1-v0", hyperparams_file=str(hp), seed=0,
+                      out_dir=str(tmp_path / "runs"))  # fmt: skip
+    with pytest.raises(ValueError, match="warm_start is for PPO and SAC; not td3"):
+        load_entry(cfg)
+    assert not (tmp_path / "runs").exists()
