@@ -127,6 +127,7 @@ nav:
       - SAC on Challenge task 1, learning curve: learning_curves_sac/LEARNING_CURVES.md
       - Point-to-point agents, learning curve: learning_curves_p2p/LEARNING_CURVES.md
       - Point-to-point agents warm-started from NMPC, learning curve: learning_curves_p2p_warm/LEARNING_CURVES.md
+      - Point-to-point SAC agents warm-started from NMPC, learning curve: learning_curves_p2p_sac_warm/LEARNING_CURVES.md
       - Point-to-point agents against the oracle: point_to_point_agents/point_to_point_agents.md
       - The second point-to-point suite's bounds: point_to_point_agents/oracle_bounds_seed2027.md
       - Entering the leaderboard: entering-the-leaderboard.md
