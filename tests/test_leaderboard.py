@@ -159,3 +159,27 @@ def test_process_pool_gives_the_same_numbers(tiny_result):
     )
     pooled = run_leaderboard(cfg, progress=False)
     assert _numbers(pooled) == _numbers(tiny_result)
+
+
+def test_the_ranked_tables_notes_give_each_reason_once_and_every_na_cell_names_one():
+    """The committed leaderboard's n/a notes: one per reason (the entry's name taken out), each
+    listing its entries, and every n/a cell points at a note that names its entry."""
+    import json
+    import re
+    from pathlib import Path
+
+    from benchmarks.leaderboard.report import markdown
+
+    root = Path(__file__).resolve().parents[1]
+    result = json.loads((root / "docs" / "leaderboard" / "leaderboard.json").read_text())
+    text = markdown(result)
+    notes = dict(re.findall(r"^\[\^(\d+)\]: (.*)$", text, re.M))
+    reasons = [n.rsplit(" (`", 1)[0] for n in notes.values()]
+    assert notes and len(set(reasons)) == len(reasons)
+    cells = 0
+    for line in text.splitlines():
+        row = re.match(r"\| \d+ \| `([^`]+)` \|", line)
+        for k in re.findall(r"n/a\[\^(\d+)\]", line) if row else []:
+            assert f"`{row.group(1)}`" in notes[k], (row.group(1), notes[k])
+            cells += 1
+    assert cells > len(notes)  # several cells share a note

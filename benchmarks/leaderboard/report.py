@@ -73,7 +73,7 @@ def markdown(result: dict[str, Any]) -> str:
         "| rank | entry | kind | dt, s | " + " | ".join(SUITE_TITLES[s] for s in suites) + " |",
         "|---" * (4 + len(suites)) + "|",
     ]
-    notes: list[str] = []
+    notes: dict[str, list[str]] = {}  # the reason (the entry's name taken out) -> its entries
     for i, name in enumerate(result["ranking"]["overall"], 1):
         e = by_name[name]
         dt = f"{e['control_dt_s']:g}" if e["control_dt_s"] else "-"
@@ -81,8 +81,11 @@ def markdown(result: dict[str, Any]) -> str:
         for s in suites:
             cell = _cell(e["suites"][s], s)
             if cell == "n/a":
-                notes.append(f"- `{name}` on {SUITE_TITLES[s]}: {e['suites'][s]['reason']}")
-                cell = f"n/a[^{len(notes)}]"
+                reason = str(e["suites"][s]["reason"]).replace(name, "the entry")
+                named = notes.setdefault(reason, [])
+                if f"`{name}`" not in named:
+                    named.append(f"`{name}`")
+                cell = f"n/a[^{list(notes).index(reason) + 1}]"
             cells.append(cell)
         kind = e["kind"] + (" (preview)" if e.get("privileged") else "")
         kind += " (warm start)" if e.get("warm_start") else ""
@@ -100,12 +103,16 @@ def markdown(result: dict[str, Any]) -> str:
     if warm:
         lines += [
             "",
-            "(warm start): PPO started from a clone of a scripted entry's flights, which read "
+            "(warm start): the agent (PPO or SAC, as its name says) started from a clone of a "
+            "scripted entry's flights, which read "
             "only the observation (`warm_start` in the recipe): " + "; ".join(warm) + ".",
         ]
     if notes:
-        lines += ["", "n/a (the entry cannot fly the suite):", ""]
-        lines += [f"[^{k}]: {n[2:]}" for k, n in enumerate(notes, 1)]
+        lines += ["", "n/a (the entry cannot fly the suite; one note per reason):", ""]
+        lines += [
+            f"[^{k}]: {reason} ({', '.join(named)})"
+            for k, (reason, named) in enumerate(notes.items(), 1)
+        ]
     lines += score_lines(result, SUITE_TITLES) + headline_lines(result, SUITE_TITLES)
     lines += _headline_lines(result) + _iqm_lines(result) + _seed_lines(result)
     lines += oracle_lines(result)
