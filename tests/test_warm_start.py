@@ -76,6 +76,8 @@ def test_returns_are_discounted_to_each_episode_end():
         observations=np.zeros((4, 1, OBS_DIM), np.float32), labels=np.zeros((4, 1, 2), np.float32),
         rewards=rewards, dones=dones, complete=np.array([[True], [True], [False], [False]]),
         expert_steps=np.ones((4, 1), bool), episode_e_max_ft=[],
+        actions=np.zeros((4, 1, 2), np.float32),
+        next_observations=np.zeros((4, 1, OBS_DIM), np.float32), timeouts=np.zeros((4, 1), bool),
     )  # fmt: skip
     g = ro.returns(0.5, lambda r: r)
     np.testing.assert_allclose(g[:, 0], [1 + 0.5 * 2, 2, 3 + 0.5 * 4, 4])

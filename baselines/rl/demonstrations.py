@@ -56,9 +56,9 @@ class Rollout:
     complete: np.ndarray
     expert_steps: np.ndarray
     episode_e_max_ft: list[float]
-    actions: np.ndarray | None = None
-    next_observations: np.ndarray | None = None
-    timeouts: np.ndarray | None = None
+    actions: np.ndarray
+    next_observations: np.ndarray
+    timeouts: np.ndarray
 
     @property
     def n_steps(self) -> int:

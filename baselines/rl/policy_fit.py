@@ -51,12 +51,14 @@ class FitSettings(Protocol):
 
 
 def normaliser(vecnorm: Any) -> Callable[[np.ndarray], np.ndarray]:
+    """Observations as the policy sees them: VecNormalize's current statistics applied (if any)."""
     if vecnorm is None:
         return lambda o: np.asarray(o, dtype=np.float32)
     return lambda o: np.asarray(vecnorm.normalize_obs(np.asarray(o)), dtype=np.float32)
 
 
 def reward_scale(vecnorm: Any) -> Callable[[np.ndarray], np.ndarray]:
+    """Rewards as VecNormalize scales them for training (unchanged without reward normalisation)."""
     if vecnorm is None or not vecnorm.norm_reward:
         return lambda r: np.asarray(r, dtype=np.float64)
     return lambda r: np.asarray(vecnorm.normalize_reward(np.asarray(r)), dtype=np.float64)
@@ -129,7 +131,7 @@ def fit_policy(
     to = lambda a: torch.as_tensor(a, dtype=torch.float32, device=device)  # noqa: E731
     obs_t, lab_t, ret_t, mask_t = to(obs), to(labels), to(returns), to(complete)
     if sac:
-        flown = np.concatenate([flown_actions(r).reshape(-1, 2) for r in rollouts])
+        flown = np.concatenate([r.actions.reshape(-1, 2) for r in rollouts])
         act_t = to(policy_units(policy, flown))
         params = list(policy.actor.parameters()) + list(policy.critic.parameters())
     else:
@@ -178,12 +180,6 @@ def fit_policy(
     }
 
 
-def flown_actions(rollout: Rollout) -> np.ndarray:
-    """``(T, N, 2)``: the actions the rollout's steps were flown with (a rollout recorded without
-    them was flown by the expert alone, with its labels)."""
-    return rollout.labels if rollout.actions is None else rollout.actions
-
-
 def fill_replay_buffer(model: Any, rollouts: list[Rollout]) -> int:
     """Add every transition of ``rollouts`` to ``model``'s replay buffer as SB3's off-policy
     algorithms store their own (raw observations and rewards, actions in ``[-1, 1]``, a
@@ -194,19 +190,11 @@ def fill_replay_buffer(model: Any, rollouts: list[Rollout]) -> int:
         return 0
     dim = rollouts[0].observations.shape[-1]
     obs = np.concatenate([r.observations.reshape(-1, dim) for r in rollouts])
-    nxt = np.concatenate(
-        [(r.observations if r.next_observations is None else r.next_observations).reshape(-1, dim)
-         for r in rollouts]
-    )  # fmt: skip
-    act = policy_units(
-        model.policy, np.concatenate([flown_actions(r).reshape(-1, 2) for r in rollouts])
-    )
+    nxt = np.concatenate([r.next_observations.reshape(-1, dim) for r in rollouts])
+    act = policy_units(model.policy, np.concatenate([r.actions.reshape(-1, 2) for r in rollouts]))
     rew = np.concatenate([r.rewards.reshape(-1) for r in rollouts]).astype(np.float32)
     done = np.concatenate([r.dones.reshape(-1) for r in rollouts]).astype(np.float32)
-    timeout = np.concatenate(
-        [(np.zeros(r.dones.shape, bool) if r.timeouts is None else r.timeouts).reshape(-1)
-         for r in rollouts]
-    )  # fmt: skip
+    timeout = np.concatenate([r.timeouts.reshape(-1) for r in rollouts])
     k = int(buffer.n_envs)
     added = (len(rew) // k) * k
     for s in range(0, added, k):
