@@ -1,0 +1,40 @@
+# A study of ppo_point_to_point_warm_speed.yml with six DAgger rounds in place of three (230,400
+# labels): does more coverage of the policy's own states bring its clone closer to the expert?
+# Everything else as there. Two seeds, not shipped.
+
+LuPointToPoint-v0:
+  n_envs: 16
+  n_timesteps: !!float 2e6
+  policy: MlpPolicy
+  n_steps: 256
+  batch_size: 1024
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: lin_1e-4
+  ent_coef: 0.0
+  clip_range: 0.1
+  max_grad_norm: 0.5
+  vf_coef: 0.5
+  normalize: "{'norm_obs': True, 'norm_reward': True, 'clip_obs': 10.0}"
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-2.3)"
+  env_kwargs:
+    control_dt_s: 0.1
+    randomisation: paper
+  env_wrapper:
+    - lucontrol_env.envs.task_family.PointToPointFamily
+    - baselines.rl.wrappers.IncrementalAction
+    - baselines.rl.wrappers.ManoeuvreReward
+    - baselines.rl.wrappers.EpisodeMetricsInfo
+  monitor_kwargs: "dict(info_keywords=(\"E_bar_ft\", \"E_max_ft\", \"crashed\", \"departed\"))"
+  callback: baselines.rl.callbacks.EpisodeMetricsCallback
+  warm_start:
+    expert: nmpc
+    expert_kwargs:
+      sigma_altitude_ft: 5.0
+      sigma_velocity_fps: 0.5
+    n_envs: 32
+    rounds: 6
+    epochs: 20
+    anchor_batches: 8
+    anchor_weight: 1.0
