@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import copy
 import json
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -164,12 +166,6 @@ def test_process_pool_gives_the_same_numbers(tiny_result):
 def test_the_ranked_tables_notes_give_each_reason_once_and_every_na_cell_names_one():
     """The committed leaderboard's n/a notes: one per reason (the entry's name taken out), each
     listing its entries, and every n/a cell points at a note that names its entry."""
-    import json
-    import re
-    from pathlib import Path
-
-    from benchmarks.leaderboard.report import markdown
-
     root = Path(__file__).resolve().parents[1]
     result = json.loads((root / "docs" / "leaderboard" / "leaderboard.json").read_text())
     text = markdown(result)

@@ -158,8 +158,7 @@ def fit_policy(
                 if spec.log_std is not None:
                     loss = loss + ((log_std - float(spec.log_std)) ** 2).mean()
             else:
-                mean = policy.get_distribution(o).distribution.mean
-                action_loss = ((mean - lab_t[idx]) ** 2).mean()
+                action_loss = ((mean_action(policy, o) - lab_t[idx]) ** 2).mean()
                 value = policy.predict_values(o).flatten()
                 value_loss = (((value - ret_t[idx]) ** 2) * m).sum() / m.sum().clamp(min=1.0)
                 loss = action_loss + spec.value_weight * value_loss

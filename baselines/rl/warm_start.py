@@ -7,9 +7,9 @@ after each round fits the policy to every label so far (``baselines.rl.policy_fi
 mean action to the labels and its value to the discounted returns; for SAC the actor, both
 critics and, with ``log_std`` set, the actor's log standard deviation). VecNormalize's
 statistics are first updated with every observation and return of the rollouts, as training
-would update them, so PPO starts from the statistics the policy was fitted under. PPO then trains on its own reward. With
-``anchor_batches`` > 0 the labels stay in the objective: before each PPO rollout
-(``DemonstrationAnchor``) the policy takes ``anchor_batches`` Adam steps on
+would update them, so PPO starts from the statistics the policy was fitted under. PPO then
+trains on its own reward. With ``anchor_batches`` > 0 the labels stay in the objective: before
+each PPO rollout (``DemonstrationAnchor``) the policy takes ``anchor_batches`` Adam steps on
 
     anchor_weight mean_{i in batch} |mu(o'_i) - a*_i|^2
 
