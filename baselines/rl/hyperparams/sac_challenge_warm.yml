@@ -9,10 +9,10 @@
 # 256-sample minibatch per 8 transitions, learning rate 1e-4, the entropy weight tuned from 0.01
 # toward an entropy of -4, the actor's log standard deviation fitted to -2.3, every labelled
 # transition in the replay buffer (learning_starts 0), two anchor minibatches per step of the
-# copies. Budget: 0.5 M environment steps per seed (a quarter of PPO's 2 M on this task), five
-# seeds, task 1 only.
+# copies. Budget: 0.5 M environment steps per seed (a quarter of PPO's 2 M on task 1, a sixth of
+# its 3 M on task 2), five seeds per task; tasks 1 and 2.
 
-LuChallenge1-v0:
+LuChallenge1-v0: &sac-challenge-warm
   n_envs: 16
   n_timesteps: !!float 5e5
   policy: MlpPolicy
@@ -40,6 +40,23 @@ LuChallenge1-v0:
     expert: nmpc
     n_envs: 48
     rounds: 3
+    epochs: 20
+    anchor_batches: 2
+    anchor_weight: 1.0
+    log_std: -2.3
+
+# Task 2: ppo_challenge_warm.yml's task-2 environment side (WideSpeedReward) and warm start (four
+# rounds of 48 copies, 115,200 labels) with the same SAC settings and budget as task 1.
+LuChallenge2-v0:
+  <<: *sac-challenge-warm
+  env_wrapper:
+    - baselines.rl.wrappers.IncrementalAction
+    - baselines.rl.wrappers.WideSpeedReward
+    - baselines.rl.wrappers.EpisodeMetricsInfo
+  warm_start:
+    expert: nmpc
+    n_envs: 48
+    rounds: 4
     epochs: 20
     anchor_batches: 2
     anchor_weight: 1.0
