@@ -44,3 +44,20 @@ def test_iqm_and_interval_over_seeds_with_rliable():
     assert 1.0 <= x["iqm_ft"] <= 2.0
     # every flight of lu3 crashed at 5 s with a 500 ft error: its E_bar* is near 500, not 1
     assert stats["lu3"]["iqm_ft"] == pytest.approx((1.0 * 5 + 500.0 * 95) / 100)
+
+
+def test_an_algorithms_interval_does_not_depend_on_the_others_scored_beside_it():
+    pytest.importorskip("rliable")
+    rng = np.random.default_rng(1)
+    groups = {name: [[_case(float(x), 2 * float(x)) for x in rng.uniform(1, 9, 8)] for _ in range(3)]
+              for name in ("ppo-a", "ppo-b", "ppo-c")}  # fmt: skip
+
+    def intervals(names):
+        result = _result([(f"{n}-s{i}", n, groups[n][i]) for n in names for i in range(3)])
+        return seed_statistics(result)["suites"]["table1"]
+
+    alone = intervals(["ppo-c"])["ppo-c"]
+    beside = intervals(["ppo-a", "ppo-b", "ppo-c"])["ppo-c"]
+    first = intervals(["ppo-c", "ppo-a"])["ppo-c"]
+    assert alone == beside == first
+    assert alone["ci_low_ft"] < alone["ci_high_ft"]

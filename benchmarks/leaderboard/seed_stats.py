@@ -82,6 +82,9 @@ def interval_estimates(
 ) -> dict[str, dict[str, float]]:
     """IQM of each algorithm's (runs, flights) scores and its 95 % stratified-bootstrap interval.
 
+    Each algorithm's bootstrap starts from ``seed``, so its interval depends on its own scores
+    alone, not on which other algorithms are scored beside it or in what order.
+
     Returns:
         ``{algorithm: {"iqm_ft", "ci_low_ft", "ci_high_ft", "runs", "flights"}}``.
     """
@@ -89,10 +92,10 @@ def interval_estimates(
     from rliable import metrics
 
     rng_state = np.random.get_state()
-    np.random.seed(seed)  # rliable draws its bootstrap from NumPy's global generator
     try:
         out: dict[str, dict[str, float]] = {}
         for name, matrix in scores.items():
+            np.random.seed(seed)  # rliable draws its bootstrap from NumPy's global generator
             point, interval = rly.get_interval_estimates(
                 {name: matrix}, lambda x: np.array([metrics.aggregate_iqm(x)]), reps=reps,
                 confidence_interval_size=CONFIDENCE, task_bootstrap=matrix.shape[0] == 1,
