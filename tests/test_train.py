@@ -81,6 +81,17 @@ def test_calm_file_differs_from_ppo_only_in_the_optimiser():
     assert (calm["n_envs"], calm["batch_size"], calm["learning_rate"]) == (16, 512, 1e-4)
 
 
+def test_six_round_file_differs_from_the_speed_recipe_only_in_the_rounds():
+    six = read_entry(
+        HYPERPARAMS_DIR / "ppo_point_to_point_warm_speed_rounds6.yml", "LuPointToPoint-v0"
+    )
+    base = read_entry(HYPERPARAMS_DIR / "ppo_point_to_point_warm_speed.yml", "LuPointToPoint-v0")
+    six_warm, base_warm = six.pop("warm_start"), base.pop("warm_start")
+    assert six == base
+    assert (six_warm.pop("rounds"), base_warm.pop("rounds")) == (6, 3)
+    assert six_warm == base_warm
+
+
 def test_wide_reward_keeps_a_gradient_at_large_altitude_errors():
     from baselines.rl.wrappers import TrainingReward, TrainingRewardWide, tracking_reward
 

@@ -1,6 +1,7 @@
-# A study of ppo_point_to_point_warm_speed.yml with six DAgger rounds in place of three (230,400
-# labels): does more coverage of the policy's own states bring its clone closer to the expert?
-# Everything else as there. Two seeds, not shipped.
+# ppo_point_to_point_warm_speed.yml with six DAgger rounds in place of three (230,400 labels):
+# more coverage of the policy's own states brings its clone closer to the expert. Everything else
+# as there (tests/test_train.py checks it). The recipe of the shipped group ppo-warm-r6-p2p
+# (five seeds; docs/guide/point_to_point_agents.md, "PPO from six DAgger rounds").
 
 LuPointToPoint-v0:
   n_envs: 16
