@@ -92,6 +92,23 @@ def test_six_round_file_differs_from_the_speed_recipe_only_in_the_rounds():
     assert six_warm == base_warm
 
 
+def test_sac_challenge_entries_take_ppos_environment_side_and_expert_on_every_task():
+    sac_path = HYPERPARAMS_DIR / "sac_challenge_warm.yml"
+    ppo_path = HYPERPARAMS_DIR / "ppo_challenge_warm.yml"
+    sac_task1 = read_entry(sac_path, "LuChallenge1-v0")
+    for env_id in ("LuChallenge1-v0", "LuChallenge2-v0", "LuChallenge3-v0"):
+        sac, ppo = read_entry(sac_path, env_id), read_entry(ppo_path, env_id)
+        assert (sac["env_wrapper"], sac["env_kwargs"]) == (ppo["env_wrapper"], ppo["env_kwargs"])
+        sac_warm, ppo_warm = dict(sac["warm_start"]), dict(ppo["warm_start"])
+        assert (sac_warm.pop("anchor_batches"), sac_warm.pop("log_std")) == (2, -2.3)
+        ppo_warm.pop("anchor_batches")
+        assert sac_warm == ppo_warm
+        same_sac_side = {k: v for k, v in sac.items() if k not in ("env_wrapper", "warm_start")}
+        assert same_sac_side == {
+            k: v for k, v in sac_task1.items() if k not in ("env_wrapper", "warm_start")
+        }
+
+
 def test_wide_reward_keeps_a_gradient_at_large_altitude_errors():
     from baselines.rl.wrappers import TrainingReward, TrainingRewardWide, tracking_reward
 

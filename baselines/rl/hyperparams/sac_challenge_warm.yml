@@ -9,8 +9,8 @@
 # 256-sample minibatch per 8 transitions, learning rate 1e-4, the entropy weight tuned from 0.01
 # toward an entropy of -4, the actor's log standard deviation fitted to -2.3, every labelled
 # transition in the replay buffer (learning_starts 0), two anchor minibatches per step of the
-# copies. Budget: 0.5 M environment steps per seed (a quarter of PPO's 2 M on task 1, a sixth of
-# its 3 M on task 2), five seeds per task; tasks 1 and 2.
+# copies. Budget: 0.5 M environment steps per seed (a quarter of PPO's 2 M on tasks 1 and 3, a
+# sixth of its 3 M on task 2), five seeds per task.
 
 LuChallenge1-v0: &sac-challenge-warm
   n_envs: 16
@@ -57,6 +57,27 @@ LuChallenge2-v0:
     expert: nmpc
     n_envs: 48
     rounds: 4
+    epochs: 20
+    anchor_batches: 2
+    anchor_weight: 1.0
+    log_std: -2.3
+
+# Task 3: ppo_challenge_warm.yml's task-3 environment side (AccelerationReward) and warm start
+# (nmpc with Mach first, s_h 50 ft and s_V 2 ft/s; three rounds of 24 copies of the 120 s
+# episodes, 86,400 labels) with the same SAC settings and budget as task 1.
+LuChallenge3-v0:
+  <<: *sac-challenge-warm
+  env_wrapper:
+    - baselines.rl.wrappers.IncrementalAction
+    - baselines.rl.wrappers.AccelerationReward
+    - baselines.rl.wrappers.EpisodeMetricsInfo
+  warm_start:
+    expert: nmpc
+    expert_kwargs:
+      sigma_altitude_ft: 50.0
+      sigma_velocity_fps: 2.0
+    n_envs: 24
+    rounds: 3
     epochs: 20
     anchor_batches: 2
     anchor_weight: 1.0
