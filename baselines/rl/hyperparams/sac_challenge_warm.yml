@@ -36,7 +36,7 @@ LuChallenge1-v0: &sac-challenge-warm
     - baselines.rl.wrappers.EpisodeMetricsInfo
   monitor_kwargs: "dict(info_keywords=(\"E_bar_ft\", \"E_max_ft\", \"crashed\", \"departed\"))"
   callback: baselines.rl.callbacks.EpisodeMetricsCallback
-  warm_start:
+  warm_start: &sac-challenge-warm-start
     expert: nmpc
     n_envs: 48
     rounds: 3
@@ -54,13 +54,8 @@ LuChallenge2-v0:
     - baselines.rl.wrappers.WideSpeedReward
     - baselines.rl.wrappers.EpisodeMetricsInfo
   warm_start:
-    expert: nmpc
-    n_envs: 48
+    <<: *sac-challenge-warm-start
     rounds: 4
-    epochs: 20
-    anchor_batches: 2
-    anchor_weight: 1.0
-    log_std: -2.3
 
 # Task 3: ppo_challenge_warm.yml's task-3 environment side (AccelerationReward) and warm start
 # (nmpc with Mach first, s_h 50 ft and s_V 2 ft/s; three rounds of 24 copies of the 120 s
@@ -72,13 +67,8 @@ LuChallenge3-v0:
     - baselines.rl.wrappers.AccelerationReward
     - baselines.rl.wrappers.EpisodeMetricsInfo
   warm_start:
-    expert: nmpc
+    <<: *sac-challenge-warm-start
     expert_kwargs:
       sigma_altitude_ft: 50.0
       sigma_velocity_fps: 2.0
     n_envs: 24
-    rounds: 3
-    epochs: 20
-    anchor_batches: 2
-    anchor_weight: 1.0
-    log_std: -2.3
