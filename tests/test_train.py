@@ -92,6 +92,20 @@ def test_six_round_file_differs_from_the_speed_recipe_only_in_the_rounds():
     assert six_warm == base_warm
 
 
+def test_wide_policy_file_differs_from_the_six_round_recipe_only_in_the_policy_network():
+    wide = read_entry(
+        HYPERPARAMS_DIR / "ppo_point_to_point_warm_speed_rounds6_net256.yml", "LuPointToPoint-v0"
+    )
+    six = read_entry(
+        HYPERPARAMS_DIR / "ppo_point_to_point_warm_speed_rounds6.yml", "LuPointToPoint-v0"
+    )
+    changed = {k for k in wide.keys() | six.keys() if wide.get(k) != six.get(k)}
+    assert changed == {"policy_kwargs"}
+    kwargs = split_entry(wide).algo_kwargs["policy_kwargs"]
+    assert kwargs["net_arch"] == {"pi": [256, 256], "vf": [64, 64]}
+    assert kwargs["log_std_init"] == -2.3
+
+
 def test_sac_challenge_entries_take_ppos_environment_side_and_expert_on_every_task():
     sac_path = HYPERPARAMS_DIR / "sac_challenge_warm.yml"
     ppo_path = HYPERPARAMS_DIR / "ppo_challenge_warm.yml"
