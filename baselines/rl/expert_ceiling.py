@@ -7,9 +7,10 @@ so a clone that matched every label would fly
 
     u = clip(a_prev + gain a*, -1, 1) = a_prev + clip(u* - a_prev, -gain, gain),
 
-the expert's action ``u*`` with each move cut to ``gain``. ``ThroughActionMap`` flies that policy,
-so its flights bound what a clone of the expert can do on a task (the guides' "expert's ceiling").
-It is a policy spec like any other, e.g.
+the expert's action ``u*`` with each move cut to ``gain``. ``ThroughActionMap`` flies that policy:
+its flights are what a perfect clone of the expert makes on a task (the guides' "expert's
+ceiling"; training after the clone may move an agent either way). It is a policy spec like any
+other, e.g.
 
     lucontrol report point-to-point-agents baselines.rl.expert_ceiling:point_to_point_warm_expert \\
         --scripted --out <folder>
