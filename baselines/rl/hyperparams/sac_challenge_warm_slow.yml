@@ -4,9 +4,9 @@
 # by a critic fitted to few of them. A smaller step lets the critic learn those states before the
 # actor has gone far from the clone. The warm start, its anchor (learning rate 1e-3, its own) and
 # everything else are as there (tests/test_train.py checks it). Budget: 0.5 M environment steps
-# per seed, five seeds, task 1.
+# per seed, five seeds, task 1; task 2 below.
 
-LuChallenge1-v0:
+LuChallenge1-v0: &sac-slow
   n_envs: 16
   n_timesteps: !!float 5e5
   policy: MlpPolicy
@@ -30,7 +30,7 @@ LuChallenge1-v0:
     - baselines.rl.wrappers.EpisodeMetricsInfo
   monitor_kwargs: "dict(info_keywords=(\"E_bar_ft\", \"E_max_ft\", \"crashed\", \"departed\"))"
   callback: baselines.rl.callbacks.EpisodeMetricsCallback
-  warm_start:
+  warm_start: &sac-slow-warm-start
     expert: nmpc
     n_envs: 48
     rounds: 3
@@ -38,3 +38,15 @@ LuChallenge1-v0:
     anchor_batches: 2
     anchor_weight: 1.0
     log_std: -2.3
+
+# Task 2: sac_challenge_warm.yml's task-2 entry (WideSpeedReward, four DAgger rounds) with the same
+# learning rate. Budget: 0.5 M steps per seed, two seeds first (0 and 1).
+LuChallenge2-v0:
+  <<: *sac-slow
+  env_wrapper:
+    - baselines.rl.wrappers.IncrementalAction
+    - baselines.rl.wrappers.WideSpeedReward
+    - baselines.rl.wrappers.EpisodeMetricsInfo
+  warm_start:
+    <<: *sac-slow-warm-start
+    rounds: 4
