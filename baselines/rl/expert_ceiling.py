@@ -32,10 +32,10 @@ from lucontrol_env.envs.wrappers import (
     env_to_incremental_action,
     incremental_to_env_action,
 )
+from lucontrol_env.tasks.point_to_point_suite import POINT_TO_POINT_ENV_ID
 
 #: The recipe whose expert ``point_to_point_warm_expert`` flies (the shipped point-to-point groups').
 POINT_TO_POINT_RECIPE = HYPERPARAMS_DIR / "ppo_point_to_point_warm_speed_rounds6.yml"
-POINT_TO_POINT_ENV_ID = "LuPointToPoint-v0"
 
 
 class ThroughActionMap(BasePolicy):
