@@ -66,10 +66,9 @@ class ThroughActionMap(BasePolicy):
         return incremental_to_env_action(obs, label, self.gain)
 
 
-def recipe_expert(recipe: str | Path, env_id: str, through_map: bool = True) -> Any:
-    """The expert of a recipe's ``warm_start`` (built without the env, as the warm start builds
-    it) through the agents' action map at the recipe's control interval, or (``through_map``
-    false) the expert alone, at its own.
+def recipe_expert_alone(recipe: str | Path, env_id: str) -> Any:
+    """The expert of a recipe's ``warm_start``, built without the env as the warm start builds it
+    (each move its own, at its own interval).
 
     Raises:
         ValueError: The entry has no ``warm_start``.
@@ -77,20 +76,25 @@ def recipe_expert(recipe: str | Path, env_id: str, through_map: bool = True) -> 
     entry = read_entry(recipe, env_id)
     if not entry.get("warm_start"):
         raise ValueError(f"{recipe}: the {env_id} entry has no warm_start, so no expert")
-    expert = WarmStartSpec.parse(entry["warm_start"]).build_expert(env_id)
-    if not through_map:
-        return expert
-    dt = split_entry(entry).env_kwargs.get("control_dt_s")
-    return ThroughActionMap(expert, INCREMENT_GAIN, dt)
+    return WarmStartSpec.parse(entry["warm_start"]).build_expert(env_id)
+
+
+def recipe_expert(recipe: str | Path, env_id: str) -> ThroughActionMap:
+    """``recipe_expert_alone`` through the agents' action map, at the recipe's control interval.
+
+    Raises:
+        ValueError: The entry has no ``warm_start``.
+    """
+    dt = split_entry(read_entry(recipe, env_id)).env_kwargs.get("control_dt_s")
+    return ThroughActionMap(recipe_expert_alone(recipe, env_id), INCREMENT_GAIN, dt)
 
 
 def point_to_point_warm_expert() -> ThroughActionMap:
     """The shipped point-to-point groups' expert (``POINT_TO_POINT_RECIPE``'s ``nmpc``, s_h 5 ft,
     s_V 0.5 ft/s) through the agents' action map, at 0.1 s."""
-    policy: ThroughActionMap = recipe_expert(POINT_TO_POINT_RECIPE, POINT_TO_POINT_ENV_ID)
-    return policy
+    return recipe_expert(POINT_TO_POINT_RECIPE, POINT_TO_POINT_ENV_ID)
 
 
 def point_to_point_warm_expert_unmapped() -> Any:
     """The same expert alone, each move its own (``nmpc`` flies at 0.1 s too)."""
-    return recipe_expert(POINT_TO_POINT_RECIPE, POINT_TO_POINT_ENV_ID, through_map=False)
+    return recipe_expert_alone(POINT_TO_POINT_RECIPE, POINT_TO_POINT_ENV_ID)

@@ -1,8 +1,10 @@
 # ppo_point_to_point_warm_speed_rounds6.yml with a policy network of two layers of 256 in place of
 # two of 64: fitted offline to the six-round labels of seed 1 (85/15 split, 60 passes), the
 # 64-wide policy's held-out action error is 0.045 and the 256-wide one's 0.036 (the labels'
-# variance is 0.095), so the clone is limited by the network before the labels. Everything else as
-# there, the value network too (tests/test_train.py checks it).
+# variance is 0.095). Trained on seeds 0 and 1, the smaller fit error left the close counts where
+# they were (docs/guide/point_to_point_agents.md, "The expert's ceiling, and a wider network"):
+# a study, not shipped. Everything else as there, the value network too (tests/test_train.py
+# checks it).
 
 LuPointToPoint-v0:
   n_envs: 16
