@@ -106,7 +106,7 @@ def test_wide_policy_file_differs_from_the_six_round_recipe_only_in_the_policy_n
     assert kwargs["log_std_init"] == -2.3
 
 
-@pytest.mark.parametrize("env_id", ["LuChallenge1-v0", "LuChallenge2-v0"])
+@pytest.mark.parametrize("env_id", ["LuChallenge1-v0", "LuChallenge2-v0", "LuChallenge3-v0"])
 def test_slow_sac_file_differs_from_the_sac_challenge_recipe_only_in_the_learning_rate(env_id):
     slow = read_entry(HYPERPARAMS_DIR / "sac_challenge_warm_slow.yml", env_id)
     base = read_entry(HYPERPARAMS_DIR / "sac_challenge_warm.yml", env_id)

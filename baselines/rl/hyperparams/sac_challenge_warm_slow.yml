@@ -4,7 +4,7 @@
 # by a critic fitted to few of them. A smaller step lets the critic learn those states before the
 # actor has gone far from the clone. The warm start, its anchor (learning rate 1e-3, its own) and
 # everything else are as there (tests/test_train.py checks it). Budget: 0.5 M environment steps
-# per seed, five seeds, task 1; task 2 below.
+# per seed, five seeds per task; tasks 2 and 3 below.
 
 LuChallenge1-v0: &sac-slow
   n_envs: 16
@@ -40,7 +40,7 @@ LuChallenge1-v0: &sac-slow
     log_std: -2.3
 
 # Task 2: sac_challenge_warm.yml's task-2 entry (WideSpeedReward, four DAgger rounds) with the same
-# learning rate. Budget: 0.5 M steps per seed, two seeds first (0 and 1).
+# learning rate. Budget: 0.5 M steps per seed, five seeds.
 LuChallenge2-v0:
   <<: *sac-slow
   env_wrapper:
@@ -50,3 +50,19 @@ LuChallenge2-v0:
   warm_start:
     <<: *sac-slow-warm-start
     rounds: 4
+
+# Task 3: sac_challenge_warm.yml's task-3 entry (AccelerationReward; nmpc with Mach first, s_h 50 ft
+# and s_V 2 ft/s, three rounds of 24 copies) with the same learning rate. Budget: 0.5 M steps per
+# seed, five seeds.
+LuChallenge3-v0:
+  <<: *sac-slow
+  env_wrapper:
+    - baselines.rl.wrappers.IncrementalAction
+    - baselines.rl.wrappers.AccelerationReward
+    - baselines.rl.wrappers.EpisodeMetricsInfo
+  warm_start:
+    <<: *sac-slow-warm-start
+    expert_kwargs:
+      sigma_altitude_ft: 50.0
+      sigma_velocity_fps: 2.0
+    n_envs: 24
