@@ -64,8 +64,20 @@ def ship_run(
     seed: int = 123,
     dest: Path = PRETRAINED_DIR,
 ) -> Path:
-    """Copy ``run_dir``'s model into ``dest`` as ``name`` and write its metadata (see module)."""
+    """Copy ``run_dir``'s model into ``dest`` as ``name`` and write its metadata (see module).
+
+    Raises:
+        FileNotFoundError: If ``run_dir`` is not a finished run (no ``model.zip`` and
+            ``model.json``, which ``lucontrol train`` writes at its end); nothing is written.
+    """
     run = Path(run_dir)
+    for path in (run / "model.zip", run / "model.json"):
+        if not path.is_file():
+            raise FileNotFoundError(
+                f"{run} is not a finished training run: {path.name} is missing (lucontrol train "
+                "writes model.zip and model.json when it ends; a stopped run continues with "
+                "lucontrol train ... --resume)"
+            )
     meta = json.loads((run / "model.json").read_text())
     dest.mkdir(parents=True, exist_ok=True)
     zip_path = dest / f"{name}.zip"
