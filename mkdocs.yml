@@ -130,6 +130,7 @@ nav:
       - SAC on Challenge task 3 warm-started from NMPC, learning curve: learning_curves_sac_warm_task3/LEARNING_CURVES.md
       - SAC on Challenge task 1 warm-started from NMPC at learning rate 3e-5, learning curve: learning_curves_sac_slow/LEARNING_CURVES.md
       - SAC on Challenge task 2 warm-started from NMPC at learning rate 3e-5, learning curve: learning_curves_sac_slow_task2/LEARNING_CURVES.md
+      - SAC on Challenge task 3 warm-started from NMPC at learning rate 3e-5, learning curve: learning_curves_sac_slow_task3/LEARNING_CURVES.md
       - Point-to-point agents, learning curve: learning_curves_p2p/LEARNING_CURVES.md
       - Point-to-point agents warm-started from NMPC, learning curve: learning_curves_p2p_warm/LEARNING_CURVES.md
       - Point-to-point SAC agents warm-started from NMPC, learning curve: learning_curves_p2p_sac_warm/LEARNING_CURVES.md
