@@ -115,6 +115,14 @@ def test_slow_sac_file_differs_from_the_sac_challenge_recipe_only_in_the_learnin
     assert (slow["learning_rate"], base["learning_rate"]) == (3e-5, 1e-4)
 
 
+def test_slow_point_to_point_sac_differs_from_its_recipe_only_in_the_learning_rate():
+    slow = read_entry(HYPERPARAMS_DIR / "sac_point_to_point_warm_slow.yml", "LuPointToPoint-v0")
+    base = read_entry(HYPERPARAMS_DIR / "sac_point_to_point_warm.yml", "LuPointToPoint-v0")
+    changed = {k for k in slow.keys() | base.keys() if slow.get(k) != base.get(k)}
+    assert changed == {"learning_rate"}
+    assert (slow["learning_rate"], base["learning_rate"]) == (3e-5, 1e-4)
+
+
 def test_sac_challenge_entries_take_ppos_environment_side_and_expert_on_every_task():
     sac_path = HYPERPARAMS_DIR / "sac_challenge_warm.yml"
     ppo_path = HYPERPARAMS_DIR / "ppo_challenge_warm.yml"
