@@ -106,18 +106,14 @@ def test_wide_policy_file_differs_from_the_six_round_recipe_only_in_the_policy_n
     assert kwargs["log_std_init"] == -2.3
 
 
-@pytest.mark.parametrize("env_id", ["LuChallenge1-v0", "LuChallenge2-v0", "LuChallenge3-v0"])
-def test_slow_sac_file_differs_from_the_sac_challenge_recipe_only_in_the_learning_rate(env_id):
-    slow = read_entry(HYPERPARAMS_DIR / "sac_challenge_warm_slow.yml", env_id)
-    base = read_entry(HYPERPARAMS_DIR / "sac_challenge_warm.yml", env_id)
-    changed = {k for k in slow.keys() | base.keys() if slow.get(k) != base.get(k)}
-    assert changed == {"learning_rate"}
-    assert (slow["learning_rate"], base["learning_rate"]) == (3e-5, 1e-4)
-
-
-def test_slow_point_to_point_sac_differs_from_its_recipe_only_in_the_learning_rate():
-    slow = read_entry(HYPERPARAMS_DIR / "sac_point_to_point_warm_slow.yml", "LuPointToPoint-v0")
-    base = read_entry(HYPERPARAMS_DIR / "sac_point_to_point_warm.yml", "LuPointToPoint-v0")
+@pytest.mark.parametrize(
+    ("recipe", "env_id"),
+    [("sac_challenge_warm", f"LuChallenge{k}-v0") for k in (1, 2, 3)]
+    + [("sac_point_to_point_warm", "LuPointToPoint-v0")],
+)
+def test_slow_sac_file_differs_from_its_recipe_only_in_the_learning_rate(recipe, env_id):
+    slow = read_entry(HYPERPARAMS_DIR / f"{recipe}_slow.yml", env_id)
+    base = read_entry(HYPERPARAMS_DIR / f"{recipe}.yml", env_id)
     changed = {k for k in slow.keys() | base.keys() if slow.get(k) != base.get(k)}
     assert changed == {"learning_rate"}
     assert (slow["learning_rate"], base["learning_rate"]) == (3e-5, 1e-4)
