@@ -119,6 +119,24 @@ def test_slow_sac_file_differs_from_its_recipe_only_in_the_learning_rate(recipe,
     assert (slow["learning_rate"], base["learning_rate"]) == (3e-5, 1e-4)
 
 
+def test_six_round_sac_file_takes_the_slow_sac_recipe_with_the_six_round_ppo_clone():
+    six_sac = read_entry(
+        HYPERPARAMS_DIR / "sac_point_to_point_warm_speed_rounds6_slow.yml", "LuPointToPoint-v0"
+    )
+    slow = read_entry(HYPERPARAMS_DIR / "sac_point_to_point_warm_slow.yml", "LuPointToPoint-v0")
+    six_ppo = read_entry(
+        HYPERPARAMS_DIR / "ppo_point_to_point_warm_speed_rounds6.yml", "LuPointToPoint-v0"
+    )
+    changed = {k for k in six_sac.keys() | slow.keys() if six_sac.get(k) != slow.get(k)}
+    assert changed == {"warm_start"}
+    sac_warm, slow_warm = dict(six_sac["warm_start"]), dict(slow["warm_start"])
+    ppo_warm = six_ppo["warm_start"]
+    assert sac_warm.pop("expert_kwargs") == ppo_warm["expert_kwargs"]
+    assert sac_warm.pop("rounds") == ppo_warm["rounds"] == 6
+    slow_warm.pop("rounds")
+    assert sac_warm == slow_warm
+
+
 def test_sac_challenge_entries_take_ppos_environment_side_and_expert_on_every_task():
     sac_path = HYPERPARAMS_DIR / "sac_challenge_warm.yml"
     ppo_path = HYPERPARAMS_DIR / "ppo_challenge_warm.yml"
