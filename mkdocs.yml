@@ -136,8 +136,10 @@ nav:
       - Point-to-point SAC agents warm-started from NMPC, learning curve: learning_curves_p2p_sac_warm/LEARNING_CURVES.md
       - Point-to-point agents warm-started from the speed-weighted NMPC, learning curve: learning_curves_p2p_warm_speed/LEARNING_CURVES.md
       - Point-to-point agents from six DAgger rounds, learning curve: learning_curves_p2p_warm_r6/LEARNING_CURVES.md
+      - Point-to-point SAC agents from the six-round clone, learning curve: learning_curves_p2p_sac_r6/LEARNING_CURVES.md
       - Point-to-point agents against the oracle: point_to_point_agents/point_to_point_agents.md
       - SAC on the point-to-point family at learning rate 3e-5, two seeds: point_to_point_agents_sac_slow/point_to_point_agents.md
+      - SAC from the six-round clone against the oracle: point_to_point_agents_sac_r6/point_to_point_agents.md
       - The second point-to-point suite's bounds: point_to_point_agents/oracle_bounds_seed2027.md
       - A third point-to-point suite's bounds (for choosing an expert): point_to_point_agents/oracle_bounds_seed2028.md
       - Entering the leaderboard: entering-the-leaderboard.md
