@@ -5,6 +5,8 @@
 # (tests/test_train.py checks it). At 3e-5 SAC improved on its clone of the leaderboard's nmpc on
 # every seed and suite flown; this asks whether it does so from the clone closest to the oracle.
 # Budget: 0.5 M environment steps per seed, seeds 0-4 in that order.
+# The recipe of the shipped group sac-warm-r6-p2p (five seeds; docs/guide/point_to_point_agents.md,
+# "SAC from the six-round clone").
 
 LuPointToPoint-v0:
   n_envs: 16
