@@ -23,6 +23,11 @@ TINY_PPO = {"n_steps": 64, "batch_size": 64, "n_epochs": 1}
 TINY_SAC = {"learning_starts": 50, "buffer_size": 2000, "batch_size": 32}
 
 
+def changed_keys(a: dict, b: dict) -> set[str]:
+    """The keys whose values differ between two recipe entries (present in one only included)."""
+    return {k for k in a.keys() | b.keys() if a.get(k) != b.get(k)}
+
+
 def test_every_config_field_has_a_docstring():
     docs = config_field_docs()
     for f in dataclasses.fields(TrainConfig):
@@ -76,7 +81,7 @@ def test_wide_reward_file_differs_from_ppo_only_in_the_reward():
 def test_calm_file_differs_from_ppo_only_in_the_optimiser():
     calm = read_entry(HYPERPARAMS_DIR / "ppo_calm.yml", "LuClimb-v0")
     base = read_entry(HYPERPARAMS_DIR / "ppo.yml", "LuClimb-v0")
-    changed = {k for k in base.keys() | calm.keys() if base.get(k) != calm.get(k)}
+    changed = changed_keys(base, calm)
     assert changed == {"n_envs", "batch_size", "learning_rate"}
     assert (calm["n_envs"], calm["batch_size"], calm["learning_rate"]) == (16, 512, 1e-4)
 
@@ -99,7 +104,7 @@ def test_wide_policy_file_differs_from_the_six_round_recipe_only_in_the_policy_n
     six = read_entry(
         HYPERPARAMS_DIR / "ppo_point_to_point_warm_speed_rounds6.yml", "LuPointToPoint-v0"
     )
-    changed = {k for k in wide.keys() | six.keys() if wide.get(k) != six.get(k)}
+    changed = changed_keys(wide, six)
     assert changed == {"policy_kwargs"}
     kwargs = split_entry(wide).algo_kwargs["policy_kwargs"]
     assert kwargs["net_arch"] == {"pi": [256, 256], "vf": [64, 64]}
@@ -114,7 +119,7 @@ def test_wide_policy_file_differs_from_the_six_round_recipe_only_in_the_policy_n
 def test_slow_sac_file_differs_from_its_recipe_only_in_the_learning_rate(recipe, env_id):
     slow = read_entry(HYPERPARAMS_DIR / f"{recipe}_slow.yml", env_id)
     base = read_entry(HYPERPARAMS_DIR / f"{recipe}.yml", env_id)
-    changed = {k for k in slow.keys() | base.keys() if slow.get(k) != base.get(k)}
+    changed = changed_keys(slow, base)
     assert changed == {"learning_rate"}
     assert (slow["learning_rate"], base["learning_rate"]) == (3e-5, 1e-4)
 
@@ -127,7 +132,7 @@ def test_six_round_sac_file_takes_the_slow_sac_recipe_with_the_six_round_ppo_clo
     six_ppo = read_entry(
         HYPERPARAMS_DIR / "ppo_point_to_point_warm_speed_rounds6.yml", "LuPointToPoint-v0"
     )
-    changed = {k for k in six_sac.keys() | slow.keys() if six_sac.get(k) != slow.get(k)}
+    changed = changed_keys(six_sac, slow)
     assert changed == {"warm_start"}
     sac_warm, slow_warm = dict(six_sac["warm_start"]), dict(slow["warm_start"])
     ppo_warm = six_ppo["warm_start"]
